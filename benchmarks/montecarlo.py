@@ -16,7 +16,7 @@ import statistics
 import numpy as np
 
 from robust_ascent.config import load_config
-from robust_ascent.montecarlo import run_montecarlo
+from robust_ascent.studies.montecarlo import run_montecarlo
 
 
 def main() -> None:

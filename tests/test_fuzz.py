@@ -53,7 +53,7 @@ from fuzz_support import (
 from robust_ascent.config import default_config_text, load_config, parse_config
 from robust_ascent.errors import ConfigError
 from robust_ascent.optimize import Study, load_study
-from robust_ascent.reproduce import Settings, load_run_file, run_file_text
+from robust_ascent.studies.reproduce import Settings, load_run_file, run_file_text
 
 SCALE = max(1, int(os.environ.get("FUZZ_SCALE", "1")))
 

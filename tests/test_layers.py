@@ -11,7 +11,7 @@ import robust_ascent.physics
 
 FORBIDDEN = ("robust_ascent.config", "robust_ascent.report", "robust_ascent.cli",
              "robust_ascent.simulate", "robust_ascent.plan", "robust_ascent.data",
-             "robust_ascent.guidance", "robust_ascent.montecarlo", "robust_ascent.optimize",
+             "robust_ascent.guidance", "robust_ascent.studies.montecarlo", "robust_ascent.optimize",
              "pydantic", "matplotlib", "rich")
 
 
@@ -31,7 +31,7 @@ def test_physics_imports_only_physics_and_numerics():
 
 
 @pytest.mark.parametrize("module", [
-    "robust_ascent.montecarlo", "robust_ascent.reliability", "robust_ascent.sensitivity",
+    "robust_ascent.studies.montecarlo", "robust_ascent.studies.reliability", "robust_ascent.studies.sensitivity",
     "robust_ascent.optimize.problems", "robust_ascent.report.montecarlo",
     "robust_ascent.guidance", "robust_ascent.plan",
 ])

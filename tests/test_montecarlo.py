@@ -10,7 +10,7 @@ import pytest
 from robust_ascent.cli import main
 from robust_ascent.config import default_config_text, parse_config
 from robust_ascent.errors import ConfigError
-from robust_ascent.montecarlo import run_montecarlo, std_confidence_interval
+from robust_ascent.studies.montecarlo import run_montecarlo, std_confidence_interval
 
 from conftest import BASIC_DESIGN
 
@@ -131,7 +131,7 @@ def test_optional_stop_runs_on_while_the_interval_is_wide(config):
 
 
 def test_stop_checkpoints_depend_on_the_count_only():
-    from robust_ascent.montecarlo import stop_checkpoints
+    from robust_ascent.studies.montecarlo import stop_checkpoints
 
     points = stop_checkpoints(100_000)
     assert points[:3] == [1000, 2000, 3000] and points[-1] < 100_000

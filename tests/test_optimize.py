@@ -131,8 +131,8 @@ def test_reported_best_flies_again_with_simulate(config, capsys):
 def test_robust_best_flies_again_and_its_sigma_reproduces(config):
     """Robust mode: the reported best, flown by simulate, gives the reported mass and misses,
     and a Monte Carlo with the study's samples and seed gives the reported sigma(h_f)."""
-    from robust_ascent.montecarlo import run_montecarlo
     from robust_ascent.simulate import simulate
+    from robust_ascent.studies.montecarlo import run_montecarlo
 
     study = _study(population=10, generations=3, samples=16, seed=3)
     best = optimize(config, study, "robust", "ga").best

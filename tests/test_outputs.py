@@ -164,7 +164,7 @@ def test_overwrite_without_out_is_refused(capsys):
 
 def test_the_repeat_command_of_a_run_written_to_the_current_folder(tmp_path):
     from robust_ascent.report.reproduce import repeat_command
-    from robust_ascent.reproduce import Reproduction
+    from robust_ascent.studies.reproduce import Reproduction
 
     rep = Reproduction.__new__(Reproduction)
     rep.command_line = ("ascent", "reproduce", "--out", ".")
@@ -278,7 +278,7 @@ def test_objective_is_printed_with_what_it_is(capsys):
 # --- reproduce --from: as strict as a config file ----------------------------------------
 
 def _run_file(tmp_path, **reproduce) -> str:
-    from robust_ascent.reproduce import Settings, run_file_text
+    from robust_ascent.studies.reproduce import Settings, run_file_text
 
     text = run_file_text(load_config(None), Study(), Settings(samples=20, seed=0))
     data = tomllib.loads(text)
@@ -322,7 +322,7 @@ def test_flags_given_with_from_are_refused_not_ignored(tmp_path, capsys, flag):
 
 
 def test_quick_with_samples_runs_and_records_those_samples(tmp_path, capsys, monkeypatch):
-    import robust_ascent.reproduce as reproduce
+    import robust_ascent.studies.reproduce as reproduce
 
     seen = []
 

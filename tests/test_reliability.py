@@ -9,10 +9,10 @@ import numpy as np
 import pytest
 
 from robust_ascent.cli import main
+from robust_ascent.config.models import Tolerances
 from robust_ascent.errors import ConfigError
 from robust_ascent.guidance import with_law
-from robust_ascent.optimize.study import Tolerances
-from robust_ascent.reliability import (
+from robust_ascent.studies.reliability import (
     payload_capability,
     reserve_statistics,
     samples_for_confidence,
@@ -81,9 +81,8 @@ def test_heavier_payload_never_raises_success(config):
     design = (153.55, 27.06)
     found = search_payload_capability(cfg, design, factors, Tolerances(), 0.9,
                                       tolerance_kg=20.0)
-    from robust_ascent.montecarlo import success
-    from robust_ascent.reliability import with_added_payload
     from robust_ascent.simulate import simulate
+    from robust_ascent.studies.reliability import with_added_payload
     from robust_ascent.uncertainty import dispersed_inputs
 
     inputs = dispersed_inputs(cfg, factors)
@@ -96,7 +95,7 @@ def test_heavier_payload_never_raises_success(config):
                                        payload_mass_kg=inputs.elements.payload_mass_kg + added)
         result = simulate(loaded, np.repeat([design], 200, axis=0), elements=elements,
                           aero_scale=inputs.aero_scale)
-        fractions.append(success(result, loaded, Tolerances()).mean())
+        fractions.append(result.reached(loaded.target, Tolerances()).mean())
     assert fractions[0] >= fractions[1] >= fractions[2]
     assert fractions[1] >= 0.9 > fractions[2]
 

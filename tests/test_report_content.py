@@ -24,7 +24,6 @@ import pytest
 from robust_ascent import __version__, simulate
 from robust_ascent.cli import main
 from robust_ascent.config import Config, load_config
-from robust_ascent.montecarlo import run_montecarlo
 from robust_ascent.optimize import Study
 from robust_ascent.report.montecarlo import dispersion_figures, write_montecarlo_outputs
 from robust_ascent.report.output import output_folder
@@ -40,7 +39,8 @@ from robust_ascent.report.reproduce import (
     write_reproduction,
 )
 from robust_ascent.report.trajectory import history_table, write_history_csv
-from robust_ascent.reproduce import (
+from robust_ascent.studies.montecarlo import run_montecarlo
+from robust_ascent.studies.reproduce import (
     DESIGNS,
     PAPER_TABLE_3,
     WARMUP_STAGE,

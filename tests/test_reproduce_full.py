@@ -32,8 +32,8 @@ def test_default_method_moves_table3_within_its_accuracy(tmp_path):
     0.01 m/s and 2e-4 deg of the committed RK4 numbers, sigma(h_f) within 1 m, final mass
     within 1 kg (docs/model.md, "How far Table 3 moves")."""
     from robust_ascent.config import load_config
-    from robust_ascent.montecarlo import run_montecarlo
     from robust_ascent.simulate import simulate
+    from robust_ascent.studies.montecarlo import run_montecarlo
 
     config = load_config()
     assert config.numerics.method == "dopri5"

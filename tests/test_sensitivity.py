@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from robust_ascent.cli import main
-from robust_ascent.sensitivity import (
+from robust_ascent.studies.sensitivity import (
     one_at_a_time_spread,
     run_sensitivity,
     saltelli_uniforms,

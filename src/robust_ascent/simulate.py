@@ -8,8 +8,9 @@ from typing import Any
 import numba
 import numpy as np
 
-from robust_ascent.config.models import Config
+from robust_ascent.config.models import Config, Tolerances
 from robust_ascent.guidance import PAPER_PITCH_PROGRAM, GuidanceLaw, with_law
+from robust_ascent.jsonable import json_float
 from robust_ascent.physics import integrator
 from robust_ascent.physics.orbit import cartesian_state, inertial_velocity, orbit_elements
 from robust_ascent.plan import ElementArrays, FlightPlan, compile_plan, propellant_left_kg
@@ -109,18 +110,26 @@ class SimulationResult:
                                 self.flight_path_angle_in(frame)
                                 - target.flight_path_angle_deg])
 
+    def reached(self, target: Any, tolerances: Tolerances) -> np.ndarray:
+        """(N,) bool: ended 'ok' within ``tolerances`` of every target (target frame)."""
+        scale = np.array([tolerances.altitude_m, tolerances.speed_mps,
+                          tolerances.flight_path_angle_deg])
+        with np.errstate(invalid="ignore"):
+            within = np.all(np.abs(self.target_misses(target)) <= scale, axis=1)
+        return self.ok & within
+
     def summary(self, i: int = 0) -> dict[str, Any]:
         """Trajectory i as the JSON object of ``ascent simulate --json``."""
         final = {
-            key: _json_float(getattr(self, key)[i])
+            key: json_float(getattr(self, key)[i])
             for key in ("time_s", "altitude_m", "speed_mps", "flight_path_angle_deg",
                         "inertial_speed_mps", "inertial_flight_path_angle_deg", "heading_deg",
                         "longitude_deg", "latitude_deg", "mass_kg")
         }
         final["propellant_left_kg"] = (None if self.propellant_left_kg is None
-                                       else _json_float(self.propellant_left_kg[i]))
+                                       else json_float(self.propellant_left_kg[i]))
         orbit = {
-            key: _json_float(getattr(self, key)[i])
+            key: json_float(getattr(self, key)[i])
             for key in ("perigee_altitude_km", "apogee_altitude_km", "eccentricity",
                         "inclination_deg")
         }
@@ -131,12 +140,6 @@ class SimulationResult:
             "final": final,
             "orbit": orbit,
         }
-
-
-def _json_float(value: float) -> float | None:
-    """JSON has no NaN or infinity: an unbound orbit's apogee, or a diverged state, is null."""
-    value = float(value)
-    return value if np.isfinite(value) else None
 
 
 def simulate(

@@ -14,7 +14,7 @@ from robust_ascent.cli.common import ProgressBar, check_out, config_and_design, 
 
 
 def cmd_montecarlo(args: argparse.Namespace) -> None:
-    from robust_ascent.montecarlo import run_montecarlo
+    from robust_ascent.studies.montecarlo import run_montecarlo
 
     cfg, x = config_and_design(args)
     tolerances = None

@@ -16,7 +16,7 @@ def cmd_reproduce(args: argparse.Namespace) -> None:
     import time
 
     from robust_ascent.optimize import Study
-    from robust_ascent.reproduce import (
+    from robust_ascent.studies.reproduce import (
         MAX_SAMPLES,
         QUICK_MC_SAMPLES,
         Settings,

@@ -13,7 +13,7 @@ from robust_ascent.cli.common import ProgressBar, check_out, config_and_design, 
 
 
 def cmd_sensitivity(args: argparse.Namespace) -> None:
-    from robust_ascent.sensitivity import run_sensitivity
+    from robust_ascent.studies.sensitivity import run_sensitivity
 
     cfg, x = config_and_design(args)
     check_out(args)

@@ -239,6 +239,17 @@ class Target(_Strict):
         return self
 
 
+class Tolerances(_Strict):
+    """How far a result may miss each target and still count as reached (the study's
+    feasibility and a Monte Carlo sample's success); defaults are the paper's."""
+
+    model_config = ConfigDict(extra="forbid", strict=True, frozen=True, allow_inf_nan=False)
+
+    altitude_m: float = Field(1000.0, ge=1e-3, le=1e9, description="m, 1 mm to 1e9 m")
+    speed_mps: float = Field(10.0, ge=1e-4, le=1e5, description="m/s, 1e-4 to 1e5")
+    flight_path_angle_deg: float = Field(0.1, ge=1e-6, le=180, description="deg, 1e-6 to 180")
+
+
 class Design(_Strict):
     """The design vector x = [t1, tf, theta1] of eq. (16)."""
 

@@ -30,7 +30,6 @@ from pymoo.core.problem import Problem
 from robust_ascent.config.models import Config
 from robust_ascent.data.aero_tables import load_aero_table
 from robust_ascent.guidance import law_of
-from robust_ascent.montecarlo import success
 from robust_ascent.optimize.study import Study, study_bounds
 from robust_ascent.physics.integrator import CUTOFF_KIND, STATUS_DEPLETED
 from robust_ascent.plan import compile_plan
@@ -194,7 +193,7 @@ class DesignEvaluator:
         depleted = (result.status_code == STATUS_DEPLETED).reshape(p, width)
         mass = result.mass_kg.reshape(p, width)
         miss = result.target_misses(target)[::width]
-        reached = success(result, self.config, self.study.constraints.tolerances).reshape(
+        reached = result.reached(self.config.target, self.study.constraints.tolerances).reshape(
             p, width)
         sigma_values = _sigma_values(result, self.study.robust.sigma_of, self.config).reshape(
             p, width)

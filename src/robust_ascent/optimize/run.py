@@ -24,6 +24,7 @@ from robust_ascent.config.models import Config
 from robust_ascent.errors import ConfigError
 from robust_ascent.guidance import PAPER_PITCH_PROGRAM, GuidanceLaw, law_of
 from robust_ascent.interrupts import sigint_deferred
+from robust_ascent.jsonable import strict_json
 from robust_ascent.optimize.algorithms import make_algorithm
 from robust_ascent.optimize.problems import (
     MISS_NAMES,
@@ -81,7 +82,6 @@ class OptimizationResult:
             data["weighted_sum_best"] = self.weighted_sum_best
         if self.polish is not None:
             data["polish"] = self.polish
-        from robust_ascent.montecarlo import strict_json
 
         return strict_json(data)  # JSON has no NaN or infinity: a design whose samples fail
 

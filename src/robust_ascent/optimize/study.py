@@ -15,6 +15,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from robust_ascent.config.io import describe_validation_error, printable, read_toml
+from robust_ascent.config.models import Tolerances
 from robust_ascent.errors import ConfigError
 
 if TYPE_CHECKING:
@@ -44,14 +45,6 @@ class Bounds(_Strict):
                 raise ValueError(f"lower[{i}] = {lo:g} >= upper[{i}] = {hi:g}: "
                                  "did you swap the bounds?")
         return self
-
-
-class Tolerances(_Strict):
-    """How far a result may miss each target and still count as feasible."""
-
-    altitude_m: float = Field(1000.0, ge=1e-3, le=1e9, description="m, 1 mm to 1e9 m")
-    speed_mps: float = Field(10.0, ge=1e-4, le=1e5, description="m/s, 1e-4 to 1e5")
-    flight_path_angle_deg: float = Field(0.1, ge=1e-6, le=180, description="deg, 1e-6 to 180")
 
 
 class Constraints(_Strict):

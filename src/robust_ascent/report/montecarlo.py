@@ -16,11 +16,10 @@ from typing import Any
 
 import numpy as np
 
-from robust_ascent.config.models import Config
-from robust_ascent.montecarlo import MonteCarloResult, quantities, success
-from robust_ascent.optimize.study import Tolerances
+from robust_ascent.config.models import Config, Tolerances
 from robust_ascent.report.trajectory import FRAME_WORDS, in_target_frame
 from robust_ascent.simulate import TrajectoryHistory, simulate
+from robust_ascent.studies.montecarlo import MonteCarloResult, quantities
 from robust_ascent.uncertainty import dispersed_inputs
 
 MAX_DRAWN_TRAJECTORIES = 200
@@ -58,7 +57,7 @@ def write_montecarlo_outputs(mc: MonteCarloResult, config: Config, folder: Path)
     if mc.propellant_left_kg is not None:
         arrays["propellant_left_kg"] = mc.propellant_left_kg
     tolerances = Tolerances(**mc.summary["success"]["tolerances"])
-    arrays["success"] = success(result, config, tolerances)  # ok and within the tolerances
+    arrays["success"] = result.reached(config.target, tolerances)  # ok and within the tolerances
     np.savez_compressed(folder / "samples.npz", **arrays)
     (folder / "summary.json").write_text(json.dumps(mc.summary, indent=2) + "\n")
     with (folder / "summary.csv").open("w", newline="") as handle:

@@ -27,16 +27,16 @@ from typing import Any
 import numpy as np
 
 from robust_ascent.config.models import Config
-from robust_ascent.reliability import DEFAULT_PROBABILITY
 from robust_ascent.report.montecarlo import MAX_DRAWN_TRAJECTORIES
-from robust_ascent.reproduce import (
+from robust_ascent.studies.guided import GUIDED_DESIGNS, GuidedStudy, guided_claim, guided_table
+from robust_ascent.studies.reliability import DEFAULT_PROBABILITY
+from robust_ascent.studies.reproduce import (
     DESIGNS,
     PAPER_TABLE_3,
     WARMUP_STAGE,
     Reproduction,
     run_file_text,
 )
-from robust_ascent.reproduce_guided import GUIDED_DESIGNS, GuidedStudy, guided_claim, guided_table
 
 PAPER_TITLE = ("Robust Optimum Trajectory Design of a Satellite Launch Vehicle in the Presence "
                "of Uncertainties")

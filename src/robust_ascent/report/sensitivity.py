@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from robust_ascent.sensitivity import SensitivityResult
+from robust_ascent.studies.sensitivity import SensitivityResult
 
 LABELS = {"altitude_m": "h_f", "speed_mps": "V_f (target's frame)",
           "flight_path_angle_deg": "gamma_f (target's frame)", "mass_kg": "m_f",

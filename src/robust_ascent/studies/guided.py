@@ -16,11 +16,11 @@ from typing import Any
 
 from robust_ascent.config.models import Config
 from robust_ascent.guidance import with_law
-from robust_ascent.montecarlo import MonteCarloResult, run_montecarlo
 from robust_ascent.optimize import Study, optimize
 from robust_ascent.optimize.run import OptimizationResult
 from robust_ascent.optimize.study import Robust
-from robust_ascent.sensitivity import SensitivityResult, run_sensitivity
+from robust_ascent.studies.montecarlo import MonteCarloResult, run_montecarlo
+from robust_ascent.studies.sensitivity import SensitivityResult, run_sensitivity
 
 GUIDED_DESIGNS = ("deterministic", "robust", "reliability")
 """deterministic: max m_f; robust: eq. (15); reliability: max P(success) (all closed loop)."""

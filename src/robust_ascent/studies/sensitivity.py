@@ -21,12 +21,12 @@ from typing import Any
 
 import numpy as np
 
-from robust_ascent.config.models import Config
+from robust_ascent.config.models import Config, Tolerances
 from robust_ascent.data.aero_tables import load_aero_table
 from robust_ascent.errors import ConfigError
 from robust_ascent.executors import make_executor
 from robust_ascent.guidance import law_of
-from robust_ascent.optimize.study import Tolerances
+from robust_ascent.jsonable import strict_json
 from robust_ascent.physics import events
 from robust_ascent.physics.integrator import CUTOFF_KIND, STATUS_DEPLETED, STATUS_OK
 from robust_ascent.plan import propellant_left_kg
@@ -91,7 +91,6 @@ class SensitivityResult:
         return max(total, key=lambda n: total[n])
 
     def as_json(self) -> dict[str, Any]:
-        from robust_ascent.montecarlo import strict_json
 
         return strict_json({
             "law": self.law, "design": self.design, "parameters": list(self.parameters),
@@ -122,7 +121,7 @@ def run_sensitivity(
     replaced by the mean of the others (their count is ``failed``), so that the estimators
     see a complete sample.
     """
-    from robust_ascent.montecarlo import fly_samples, success
+    from robust_ascent.studies.montecarlo import fly_samples
 
     if not 2 <= samples <= MAX_BASE_SAMPLES:
         raise ConfigError(f"--samples {samples}: must be within 2-{MAX_BASE_SAMPLES:,}")
@@ -174,7 +173,7 @@ def run_sensitivity(
         "mass_kg": result.mass_kg,
     }
     if law.cutoff(row, config)[0, CUTOFF_KIND] != events.NONE:  # reliability outputs
-        outputs["success"] = success(result, config, tolerances or Tolerances()).astype(float)
+        outputs["success"] = result.reached(config.target, tolerances or Tolerances()).astype(float)
         outputs["propellant_left_kg"] = left
     indices = {}
     for name, values in outputs.items():

@@ -8,19 +8,21 @@ import time
 from collections import deque
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 from scipy import stats
 
-from robust_ascent.config.models import Config
+from robust_ascent.config.models import Config, Tolerances
 from robust_ascent.data.aero_tables import AeroTable, load_aero_table
 from robust_ascent.errors import ConfigError
 from robust_ascent.executors import make_executor
 from robust_ascent.guidance import GuidanceLaw, law_of
+from robust_ascent.jsonable import strict_json
 from robust_ascent.physics.integrator import STATUS_OK
 from robust_ascent.plan import compile_plan, propellant_left_kg
-from robust_ascent.reliability import (
+from robust_ascent.simulate import SimulationResult, run_kernel, simulate, terminal_result
+from robust_ascent.studies.reliability import (
     DEFAULT_CONFIDENCE,
     DEFAULT_PROBABILITY,
     reserve_statistics,
@@ -28,11 +30,7 @@ from robust_ascent.reliability import (
     search_payload_capability,
     wilson_interval,
 )
-from robust_ascent.simulate import SimulationResult, run_kernel, simulate, terminal_result
 from robust_ascent.uncertainty import SAMPLERS, dimensions, dispersed_inputs, sample_factors
-
-if TYPE_CHECKING:  # optimize imports this module: no import cycle at run time
-    from robust_ascent.optimize.study import Tolerances
 
 DEFAULT_CHUNK = 10_000
 MAX_SAMPLES = 20_000_000
@@ -119,7 +117,7 @@ def run_montecarlo(
     when it ends 'ok' within ``tolerances`` (default: the paper's 1 km, 10 m/s, 0.1 deg) of
     every target; the summary gives the fraction with its Wilson 95 % interval, and the
     reserve at ``probability``. ``payload_search`` adds the payload capability at that
-    probability, found on the same samples (robust_ascent.reliability).
+    probability, found on the same samples (robust_ascent.studies.reliability).
 
     Samples run in chunks of ``chunk_size`` on the chosen executor. With ``stop_ci_width_m``
     the run ends at the first of ``stop_checkpoints`` where the 95 % interval of sigma(h_f)
@@ -186,7 +184,7 @@ def run_montecarlo(
         wall_time_s=wall, stopped_early=stop_at is not None,
         propellant_left_kg=left,
     )
-    tolerances = tolerances or _paper_tolerances()
+    tolerances = tolerances or Tolerances()
     summary = summarize(mc, config, tolerances, probability)
     if payload_search:
         capability = search_payload_capability(config, design, factors[:n], tolerances,
@@ -277,22 +275,6 @@ def describe(values: np.ndarray, target: float | None) -> dict[str, Any]:
     }
 
 
-def _paper_tolerances() -> Tolerances:
-    from robust_ascent.optimize.study import Tolerances
-
-    return Tolerances()
-
-
-def success(result: SimulationResult, config: Config, tolerances: Tolerances
-            ) -> np.ndarray:
-    """(N,) bool: ended 'ok' and within ``tolerances`` of every target (target frame)."""
-    scale = np.array([tolerances.altitude_m, tolerances.speed_mps,
-                      tolerances.flight_path_angle_deg])
-    with np.errstate(invalid="ignore"):
-        within = np.all(np.abs(result.target_misses(config.target)) <= scale, axis=1)
-    return result.ok & within
-
-
 def summarize(mc: MonteCarloResult, config: Config,
               tolerances: Tolerances | None = None,
               probability: float = DEFAULT_PROBABILITY) -> dict[str, Any]:
@@ -301,11 +283,11 @@ def summarize(mc: MonteCarloResult, config: Config,
     ``success`` counts the samples that ended ok within ``tolerances`` of the targets, with
     the Wilson 95 % interval; ``reached`` gives the statistics over those samples alone;
     ``reserve`` the propellant left and the flight performance reserve at ``probability``
-    (robust_ascent.reliability).
+    (robust_ascent.studies.reliability).
     """
-    tolerances = tolerances or _paper_tolerances()
+    tolerances = tolerances or Tolerances()
     ok = mc.result.ok
-    reached = success(mc.result, config, tolerances)
+    reached = mc.result.reached(config.target, tolerances)
     count = int(np.count_nonzero(reached))
     summary: dict[str, Any] = {
         "samples": mc.samples,
@@ -357,13 +339,3 @@ def summarize(mc: MonteCarloResult, config: Config,
                                                             None)
     return strict_json(summary)
 
-
-def strict_json(value: Any) -> Any:
-    """The same structure with NaN and infinities as None: JSON has neither."""
-    if isinstance(value, dict):
-        return {k: strict_json(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [strict_json(v) for v in value]
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    return value

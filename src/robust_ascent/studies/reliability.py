@@ -23,16 +23,13 @@ import dataclasses
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 from scipy import stats
 
-from robust_ascent.config.models import Config
+from robust_ascent.config.models import Config, Tolerances
 from robust_ascent.errors import ConfigError
-
-if TYPE_CHECKING:  # optimize imports montecarlo, which imports this module
-    from robust_ascent.optimize.study import Tolerances
 
 DEFAULT_PROBABILITY = 0.99865
 DEFAULT_CONFIDENCE = 0.90
@@ -193,7 +190,6 @@ def search_payload_capability(
     The first bracket step is the nominal flight's propellant left (at least 100 kg).
     """
     from robust_ascent.guidance import law_of
-    from robust_ascent.montecarlo import success
     from robust_ascent.simulate import simulate
     from robust_ascent.uncertainty import dispersed_inputs
 
@@ -212,7 +208,7 @@ def search_payload_capability(
             inputs.elements, payload_mass_kg=inputs.elements.payload_mass_kg + added_kg)
         result = simulate(loaded, designs, elements=elements, aero_scale=inputs.aero_scale,
                           threads=threads)
-        return success(result, loaded, tolerances)
+        return result.reached(loaded.target, tolerances)
 
     return payload_capability(success_at, probability, first_step_kg=first_step_kg,
                               tolerance_kg=tolerance_kg)

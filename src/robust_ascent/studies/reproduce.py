@@ -21,12 +21,12 @@ from robust_ascent.config.io import describe_validation_error, printable, read_t
 from robust_ascent.config.models import Config
 from robust_ascent.errors import ConfigError, RobustAscentError
 from robust_ascent.guidance import law_of, with_law
-from robust_ascent.montecarlo import MonteCarloResult, run_montecarlo
 from robust_ascent.optimize import Study, optimize
 from robust_ascent.optimize.run import OptimizationResult
 from robust_ascent.optimize.study import Algorithm, Robust
-from robust_ascent.reproduce_guided import GuidedStudy, run_guided_study
 from robust_ascent.simulate import SimulationResult, simulate
+from robust_ascent.studies.guided import GuidedStudy, run_guided_study
+from robust_ascent.studies.montecarlo import MonteCarloResult, run_montecarlo
 
 QUICK_ALGORITHM = {"population": 12, "generations": 6}
 QUICK_ROBUST_SAMPLES = 10
@@ -73,7 +73,7 @@ class Reproduction:
     montecarlo: dict[str, MonteCarloResult]
     stage_seconds: dict[str, float] = field(default_factory=dict)
     wall_time_s: float = 0.0
-    guided: GuidedStudy | None = None  # the closed-loop extension (reproduce_guided)
+    guided: GuidedStudy | None = None  # the closed-loop extension (studies.guided)
     paper_designs: dict[str, tuple[float, ...]] = field(default_factory=dict)
     paper_nominal: dict[str, SimulationResult] = field(default_factory=dict)
     paper_montecarlo: dict[str, MonteCarloResult] = field(default_factory=dict)
