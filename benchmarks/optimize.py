@@ -17,8 +17,8 @@ import argparse
 import statistics
 import time
 
-from robust_ascent.config import Config, load_config
-from robust_ascent.guidance import law_named, with_law
+from robust_ascent.config import Config, load_config, with_law
+from robust_ascent.guidance import law_named
 from robust_ascent.optimize import Study, optimize
 from robust_ascent.optimize.study import Algorithm, Robust
 

@@ -7,7 +7,8 @@ configuration's method (the new default) and with the RK4 baseline (``numerics.m
 side on a noisy machine, and reports for each: the median rate over the repeats, the
 right-hand-side evaluations per trajectory, the thread time per evaluation (threads x wall
 time / evaluations) and the worst final-altitude and speed errors against the adaptive
-reference path (scipy DOP853, rtol 1e-11) over six open-loop designs and a closed-loop flight.
+reference path (robust_ascent.reference: the same driver, Dormand-Prince at tolerance 1e-12)
+over six open-loop designs and a closed-loop flight.
 The same samples are then flown with the closed-loop law (explicit guidance every 2 s,
 cut-off on target), also alternated, for its rates and terminal accuracy.
 
@@ -31,11 +32,10 @@ from pathlib import Path
 import numba
 import numpy as np
 
-from robust_ascent.config import Config, load_config
-from robust_ascent.guidance import with_law
-from robust_ascent.plan import ElementArrays, compile_plan
+from robust_ascent.config import Config, load_config, with_law
+from robust_ascent.plan import ElementArrays, compile_plan, run_kernel
 from robust_ascent.reference import simulate_reference
-from robust_ascent.simulate import fly, run_kernel
+from robust_ascent.simulate import fly
 
 DESIGNS = np.array([
     [153.54, 365.49, 25.34],  # the paper's basic pitch program

@@ -72,10 +72,10 @@ import math
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from robust_ascent.physics import events
 from robust_ascent.physics.aerodynamics import aero_coefficients
 from robust_ascent.physics.atmosphere import atmosphere
-from robust_ascent.physics.integrator import CUTOFF_ARMED_AT, CUTOFF_KIND, CUTOFF_VALUE
+from robust_ascent.physics.events import Event
+from robust_ascent.physics.flight import CUTOFF_ARMED_AT, CUTOFF_KIND, CUTOFF_VALUE
 
 ATOL = np.array([1e-7, 1e-7, 1e-7, 1e-10, 1e-10, 1e-10, 1e-7])
 _HALF_PI = 0.5 * math.pi
@@ -167,7 +167,7 @@ class _Model:
         self.omega = float(env[2])
         self.S = float(env[3])
         self.spacing = float(env[4])
-        self.cubic = bool(env[5] != 0.0)
+        self.cubic = bool(tables.mach_cubic)
         self.pitch = pitch_program(plan, i)
         self.cd_scale = float(traj.aero_scale[i, 0])
         self.cl_scale = float(traj.aero_scale[i, 1])
@@ -329,7 +329,7 @@ def flight(plan, i: int, rtol: float = 1e-11, *, coriolis: bool = True,
 
     The flight plan's segments are flown one by one with solve_ivp (DOP853); at the end of
     each segment its mass drop is applied (also for zero-length segments). The heading hold
-    is released at the first downward crossing of ``plan.hold_gamma_rad`` by gamma; a speed
+    is released at the first downward crossing of ``plan.numerics.hold_gamma_rad`` by gamma; a speed
     cut-off, when armed, ends the flight where the speed first rises through its target.
     """
     model = _Model(plan, i, coriolis, centrifugal, hold_rule)
@@ -338,16 +338,16 @@ def flight(plan, i: int, rtol: float = 1e-11, *, coriolis: bool = True,
     y = to_cartesian(plan.trajectories.initial[i], R)
     t = 0.0
     holding = True
-    hold = float(plan.hold_gamma_rad)
+    hold = float(plan.numerics.hold_gamma_rad)
 
     cut = plan.trajectories.cutoff[i]
     cut_kind = int(cut[CUTOFF_KIND])
     cut_value = float(cut[CUTOFF_VALUE])
     armed_at = float(cut[CUTOFF_ARMED_AT])
-    if cut_kind not in (events.NONE, events.SPEED_INERTIAL, events.SPEED_RELATIVE):
+    if cut_kind not in (Event.NONE, Event.SPEED_INERTIAL, Event.SPEED_RELATIVE):
         raise NotImplementedError(f"the Cartesian model has no cut-off of kind {cut_kind}")
     if cutoff_frame is None:
-        cutoff_frame = "inertial" if cut_kind == events.SPEED_INERTIAL else "relative"
+        cutoff_frame = "inertial" if cut_kind == Event.SPEED_INERTIAL else "relative"
 
     def below_target(_t: float, yy: np.ndarray) -> float:
         """Target speed less the speed: positive before the cut-off, zero at it."""
@@ -371,7 +371,7 @@ def flight(plan, i: int, rtol: float = 1e-11, *, coriolis: bool = True,
         vertical = bool(seg.vertical[i, k])
         while tb - t > 1e-9 * (1.0 + tb):
             te = tb
-            watch = cut_kind != events.NONE and not vertical
+            watch = cut_kind != Event.NONE and not vertical
             armed = watch and armed_at - t <= 1e-9 * (1.0 + armed_at)
             if armed and below_target(t, y) <= 0.0:
                 return done("ok")  # met already when armed
@@ -395,4 +395,4 @@ def flight(plan, i: int, rtol: float = 1e-11, *, coriolis: bool = True,
                     return done("ok")  # cut-off: the propellant left stays aboard
                 holding = False
         y[6] -= seg.mass_drop[i, k]
-    return done("depleted" if cut_kind != events.NONE else "ok")
+    return done("depleted" if cut_kind != Event.NONE else "ok")

@@ -23,13 +23,13 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from robust_ascent.config import load_config
+from robust_ascent.config import load_config, with_law
 from robust_ascent.config.models import Target
-from robust_ascent.guidance import law_named, with_law
+from robust_ascent.guidance import law_named
 from robust_ascent.physics import peg
 from robust_ascent.physics.guidance import pitch_angle_rad
 from robust_ascent.plan import compile_plan
-from robust_ascent.reference import fly_reference, simulate_reference
+from robust_ascent.reference import reference_outputs, simulate_reference
 from robust_ascent.simulate import fly, simulate
 
 from cartesian_model import (
@@ -106,13 +106,10 @@ def cartesian_no_rotation(plan_no_rotation):
 
 
 def _reference(plan):
-    states = []
-    for i in range(plan.size):
-        state, time, status = fly_reference(plan, i)
-        assert status == 0
-        assert time == pytest.approx(plan.segments.end[i, -1], abs=1e-9)
-        states.append(state)
-    return np.array(states)
+    out = reference_outputs(plan)
+    assert np.all(out.status == 0)
+    assert out.final_time == pytest.approx(plan.segments.end[:, -1], abs=1e-9)
+    return out.final
 
 
 def _wrap_deg(angle: np.ndarray) -> np.ndarray:

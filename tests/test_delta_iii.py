@@ -198,9 +198,8 @@ def test_closed_loop_kernel_agrees_with_the_reference_across_stagings():
     The second stage's thrust-to-weight is 0.5: for about 18 s after its ignition the steering
     asks for more than straight-up thrust and is clipped (counted in the guidance state)."""
     from robust_ascent.physics import peg
-    from robust_ascent.plan import compile_plan
+    from robust_ascent.plan import compile_plan, run_kernel
     from robust_ascent.reference import simulate_reference
-    from robust_ascent.simulate import run_kernel
 
     config = load_config(vehicle="delta-iii")
     fast = simulate(config, [(100.0, 30.0)])

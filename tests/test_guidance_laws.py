@@ -9,9 +9,10 @@ import math
 import numpy as np
 import pytest
 
+from robust_ascent.config import with_law
 from robust_ascent.config.models import Guidance, Target
 from robust_ascent.errors import DesignError
-from robust_ascent.guidance import LAWS, law_named, with_law
+from robust_ascent.guidance import LAWS, law_named
 from robust_ascent.physics import guidance as kernel
 from robust_ascent.physics import peg
 from robust_ascent.plan import ElementArrays, compile_plan

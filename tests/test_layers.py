@@ -31,7 +31,8 @@ def test_physics_imports_only_physics_and_numerics():
 
 
 @pytest.mark.parametrize("module", [
-    "robust_ascent.studies.montecarlo", "robust_ascent.studies.reliability", "robust_ascent.studies.sensitivity",
+    "robust_ascent.studies.montecarlo", "robust_ascent.studies.reliability",
+    "robust_ascent.studies.sensitivity",
     "robust_ascent.optimize.problems", "robust_ascent.report.montecarlo",
     "robust_ascent.guidance", "robust_ascent.plan",
 ])

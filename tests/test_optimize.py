@@ -248,7 +248,7 @@ def test_reliability_objectives_trade_mass_for_success(config):
     slow booster still burns out before it separates) reaches orbit more often. eq. (15)
     ranks the first better, the 'success' objective the second; the chance constraint
     P >= 0.9 is violated by both (the vehicle reaches about 60 %)."""
-    from robust_ascent.guidance import with_law
+    from robust_ascent.config import with_law
 
     cfg = with_law(config, "closed-loop")
     designs = np.array([[153.55, 27.06], [157.07, 26.54]])

@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 
 from robust_ascent.cli import main
+from robust_ascent.config import with_law
 from robust_ascent.config.models import Tolerances
 from robust_ascent.errors import ConfigError
-from robust_ascent.guidance import with_law
 from robust_ascent.studies.reliability import (
     payload_capability,
     reserve_statistics,

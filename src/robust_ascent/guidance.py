@@ -1,60 +1,85 @@
 """Guidance laws as seen from the model side: a registry of laws that own their design vectors.
 
 The compiled integrator knows a law by its integer code, a row of parameters and a row of
-guidance state (physics/guidance.py, physics/peg.py). A law here declares its design
-variables once (names, units, default bounds, validity rules), turns design rows into
-parameter rows, names the times where its pitch changes form (so that integration steps end
-on them) and says how its flight ends. Every other module asks the law: the CLI's
-``--design``, the JSON ``design`` object, the optimiser's bounds and decoding, Monte Carlo and
-reports. A new law is a class here, its config name and a branch in physics/guidance.py.
+guidance state (physics/guidance.py, physics/peg.py). A law here is the single source of its
+name, design variables (names, units, default bounds, defaults), settings and validity rules,
+and answers the flight plan in one call, ``flight()``: the parameter rows, the times where its
+pitch changes form (so that integration steps end on them), the first staging time, the
+final time and the armed cut-off. Everything else is derived from the registry ``LAWS``: the
+configuration's allowed ``guidance.law`` names and settings checks, the CLI's ``--law``
+choices, the optimiser's bounds and decoding, Monte Carlo and the reports. A new law is a
+class here and a branch in physics/guidance.py (docs/extending.md).
+
+The configuration is read duck-typed (``config``: a robust_ascent.config.Config): this module
+sits below it, so that the configuration can take its lists from the registry.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
 from robust_ascent.errors import DesignError
-from robust_ascent.physics import events, peg
+from robust_ascent.flight_end import FLIGHT_ENDS
 from robust_ascent.physics import guidance as kernel
-from robust_ascent.physics.integrator import (
-    CUTOFF_ARMED_AT,
-    CUTOFF_KIND,
-    CUTOFF_SIZE,
-    CUTOFF_VALUE,
-)
-
-if TYPE_CHECKING:
-    from robust_ascent.config.models import Config
+from robust_ascent.physics import peg
+from robust_ascent.physics.events import Event
+from robust_ascent.physics.flight import CUTOFF_ARMED_AT, CUTOFF_KIND, CUTOFF_SIZE, CUTOFF_VALUE
+from robust_ascent.staging import nominal_last_stop_s
 
 
 @dataclass(frozen=True)
 class DesignVariable:
-    """One design variable: its name (with unit suffix), unit, default bounds, meaning."""
+    """One design variable: its name (with unit suffix), unit, default bounds, meaning, and the
+    value flown when no design is given (None: the mission's basic design of that name,
+    ``mission.basic_design``)."""
 
     name: str
     unit: str
     lower: float
     upper: float
     description: str
+    default: float | None = None
 
 
 _T1 = DesignVariable("t1_s", "s", 100.0, 200.0, "end of eq. (2)'s first arc (first staging)")
 _TF = DesignVariable("tf_s", "s", 300.0, 400.0, "end of the pitch program (eq. 2)")
 _THETA1 = DesignVariable("theta1_deg", "deg", 20.0, 30.0, "pitch at t1 (eq. 2)")
-_THETAF = DesignVariable("thetaf_deg", "deg", -30.0, 10.0, "pitch at tf")
+_THETAF = DesignVariable("thetaf_deg", "deg", -30.0, 10.0, "pitch at tf", default=0.0)
+
+
+@dataclass(frozen=True)
+class LawFlight:
+    """What a law tells the flight plan of N designs (``GuidanceLaw.flight``)."""
+
+    designs: np.ndarray  # (N, law.size), validated
+    code: int  # the kernel's law code (physics.guidance)
+    parameters: np.ndarray  # (N, P) the kernel's parameter rows
+    pitch_events_s: np.ndarray  # (N, E) where the pitch changes form: steps end on them
+    staging_time_s: np.ndarray  # (N,) t1, "the time of the first staging" (eq. 2)
+    final_time_s: np.ndarray | None  # (N,) tf of the pitch program; None: none (closed loop)
+    cutoff: np.ndarray  # (N, CUTOFF_SIZE) the armed cut-off (physics.flight.CUTOFF_*)
+    guided: bool  # re-solved on a guidance cycle: the plan gives it the nominal burns
+
+    @property
+    def has_cutoff(self) -> bool:
+        """True where a cut-off condition ends the flight (then P(success) is the measure)."""
+        return bool(np.any(self.cutoff[:, CUTOFF_KIND] != Event.NONE))
 
 
 class GuidanceLaw:
-    """A pitch law: its design variables, their checks and its kernel parameter rows."""
+    """A pitch law: its design variables and settings, their checks, and its flight."""
 
     name: str = ""
     code: int = -1
     variables: tuple[DesignVariable, ...] = ()
+    settings: tuple[str, ...] = ()
+    """Fields of the config's ``[guidance]`` table that belong to this law."""
     closed_loop: bool = False
+    needs_inertial_target: bool = False
     summary: str = ""
 
     @property
@@ -88,25 +113,25 @@ class GuidanceLaw:
                 f"{array.shape}")
         return array
 
-    def basic_design(self, config: Config) -> np.ndarray:
+    def basic_design(self, config: Any) -> np.ndarray:
         """The design flown when none is given: ``guidance.design``, else the law's default."""
         given = config.guidance.design
         if given is not None:
             return np.array([given[n] for n in self.design_names], dtype=float)
         return self.default_design(config)
 
-    def default_design(self, config: Config) -> np.ndarray:
+    def default_design(self, config: Any) -> np.ndarray:
+        """Each variable's default, or the mission's basic design of its name."""
         basic = config.mission.basic_design
-        values = {"t1_s": basic.t1_s, "tf_s": basic.tf_s, "theta1_deg": basic.theta1_deg,
-                  "thetaf_deg": 0.0}
-        return np.array([values[n] for n in self.design_names], dtype=float)
+        return np.array([getattr(basic, v.name) if v.default is None else v.default
+                         for v in self.variables], dtype=float)
 
     # --- validity -------------------------------------------------------------------------
-    def rules(self, designs: np.ndarray, config: Config) -> list[tuple[np.ndarray, str, str]]:
+    def rules(self, designs: np.ndarray, config: Any) -> list[tuple[np.ndarray, str, str]]:
         """(bad rows mask, variable name, what is allowed) for each validity rule."""
         return []
 
-    def validate(self, designs: np.ndarray, config: Config) -> None:
+    def validate(self, designs: np.ndarray, config: Any) -> None:
         """Raise DesignError naming the first design (and variable) the law cannot fly."""
         names = self.design_names
         for j, name in enumerate(names):
@@ -122,7 +147,7 @@ class GuidanceLaw:
                 raise DesignError(f"{where}{name} = {value:g} {allowed}")
 
     def check_bounds(self, lower: tuple[float, ...], upper: tuple[float, ...],
-                     config: Config) -> str | None:
+                     config: Any) -> str | None:
         """The first problem that makes some design inside [lower, upper] unflyable, or None.
 
         Every rule here is monotone in each variable, so the box's corners decide.
@@ -142,53 +167,66 @@ class GuidanceLaw:
                         f"{name} {allowed}; narrow the bounds")
         return None
 
-    # --- kernel rows -----------------------------------------------------------------------
-    def parameters(self, designs: np.ndarray, config: Config) -> np.ndarray:
+    # --- the flight -----------------------------------------------------------------------
+    def flight(self, designs: object, config: Any) -> LawFlight:
+        """Everything the flight plan needs from this law for ``designs`` (rows of
+        ``design_names``): DesignError naming the first design it cannot fly."""
+        x = self.as_designs(designs)
+        self.validate(x, config)
+        return LawFlight(
+            designs=x, code=self.code,
+            parameters=np.ascontiguousarray(self._parameters(x, config), dtype=float),
+            pitch_events_s=self._pitch_events_s(x, config),
+            staging_time_s=self._staging_time_s(x, config),
+            final_time_s=self._final_time_s(x),
+            cutoff=np.ascontiguousarray(self._cutoff(x, config)),
+            guided=self.closed_loop)
+
+    def _parameters(self, designs: np.ndarray, config: Any) -> np.ndarray:
+        """(N, P) the kernel's parameter rows (physics.guidance)."""
         raise NotImplementedError
 
-    def event_times(self, designs: np.ndarray, config: Config) -> np.ndarray:
-        """(N, E) times where the pitch changes form (steps end on them)."""
+    def _pitch_events_s(self, designs: np.ndarray, config: Any) -> np.ndarray:
+        """(N, E) times where the pitch changes form."""
         raise NotImplementedError
 
-    def staging_time(self, designs: np.ndarray) -> np.ndarray:
-        """t1, "the time of the first staging" (eq. 2): elements with separation = "t1"."""
+    def _staging_time_s(self, designs: np.ndarray, config: Any) -> np.ndarray:
+        """(N,) t1, "the time of the first staging" (eq. 2): when elements with separation =
+        "t1" leave. The design's t1_s; a law without one says its own."""
         return designs[:, self.design_names.index("t1_s")]
 
-    def final_time(self, designs: np.ndarray) -> np.ndarray | None:
-        """tf of the pitch program, or None where the law has none (closed loop)."""
+    def _final_time_s(self, designs: np.ndarray) -> np.ndarray | None:
+        """tf of the pitch program, or None where the law has none."""
         return designs[:, self.design_names.index("tf_s")]
 
-    def cutoff(self, designs: np.ndarray, config: Config) -> np.ndarray:
-        """(N, CUTOFF_SIZE) the armed cut-off: kind, value, time armed (integrator.CUTOFF_*).
-
-        Open-loop laws take it from ``mission.flight_end``: 'speed' cuts at the target speed
-        (in the target's frame), 'energy' at the target's orbital energy; both are watched
-        from the end of the vertical rise.
-        """
-        n = designs.shape[0]
-        out = np.zeros((n, CUTOFF_SIZE))
-        mode = config.mission.flight_end
-        target = config.target
-        if mode == "speed":
-            out[:, CUTOFF_KIND] = (events.SPEED_INERTIAL if target.velocity_frame == "inertial"
-                                   else events.SPEED_RELATIVE)
-            out[:, CUTOFF_VALUE] = target.speed_mps
-        elif mode == "energy":
-            out[:, CUTOFF_KIND] = events.ENERGY
-            out[:, CUTOFF_VALUE] = target_energy(config)
+    def _cutoff(self, designs: np.ndarray, config: Any) -> np.ndarray:
+        """(N, CUTOFF_SIZE) the armed cut-off. Open-loop laws take it from
+        ``mission.flight_end`` (robust_ascent.flight_end), watched from the end of the
+        vertical rise."""
+        out = np.zeros((designs.shape[0], CUTOFF_SIZE))
+        row = FLIGHT_ENDS[config.mission.flight_end]
+        if row.cutoff is not None:
+            kind, value = row.cutoff(config)
+            out[:, CUTOFF_KIND] = kind
+            out[:, CUTOFF_VALUE] = value
         out[:, CUTOFF_ARMED_AT] = config.mission.vertical_rise_s
         return out
 
 
-def target_energy(config: Config) -> float:
-    """Specific orbital energy v^2 / 2 - mu / r of the target state, J/kg (inertial)."""
-    earth = config.earth
-    mu = earth.surface_gravity_mps2 * earth.radius_m**2
-    target = config.target
-    return 0.5 * target.speed_mps**2 - mu / (earth.radius_m + target.altitude_m)
+LAWS: dict[str, GuidanceLaw] = {}
+"""The guidance laws by name, in the order they are defined: the one list every other module
+takes its names from."""
 
 
-def _first_arc_rules(designs: np.ndarray, config: Config, names: tuple[str, ...]
+def registered(cls: type[GuidanceLaw]) -> type[GuidanceLaw]:
+    """Class decorator: put an instance of the law in LAWS under its name."""
+    if cls.name in LAWS:
+        raise ValueError(f"guidance law '{cls.name}' is registered twice")
+    LAWS[cls.name] = cls()
+    return cls
+
+
+def _first_arc_rules(designs: np.ndarray, config: Any, names: tuple[str, ...]
                      ) -> list[tuple[np.ndarray, str, str]]:
     t0 = config.mission.vertical_rise_s
     t1 = designs[:, names.index("t1_s")]
@@ -199,7 +237,7 @@ def _first_arc_rules(designs: np.ndarray, config: Config, names: tuple[str, ...]
     ]
 
 
-def _tf_rules(designs: np.ndarray, config: Config, names: tuple[str, ...]
+def _tf_rules(designs: np.ndarray, config: Any, names: tuple[str, ...]
               ) -> list[tuple[np.ndarray, str, str]]:
     t1 = designs[:, names.index("t1_s")]
     tf = designs[:, names.index("tf_s")]
@@ -210,6 +248,7 @@ def _tf_rules(designs: np.ndarray, config: Config, names: tuple[str, ...]
     ]
 
 
+@registered
 class PaperPitchProgram(GuidanceLaw):
     """Eq. (2): design x = [t1_s, tf_s, theta1_deg] (eq. 16), t0 from the mission."""
 
@@ -218,23 +257,27 @@ class PaperPitchProgram(GuidanceLaw):
     variables: tuple[DesignVariable, ...] = (_T1, _TF, _THETA1)
     summary = "eq. (2): quadratic to theta1 at t1, then linear to 0 at tf"
 
-    def rules(self, designs: np.ndarray, config: Config) -> list[tuple[np.ndarray, str, str]]:
+    def rules(self, designs: np.ndarray, config: Any) -> list[tuple[np.ndarray, str, str]]:
         names = self.design_names
         return _first_arc_rules(designs, config, names) + _tf_rules(designs, config, names)
 
-    def parameters(self, designs: np.ndarray, config: Config) -> np.ndarray:
+    def _parameters(self, designs: np.ndarray, config: Any) -> np.ndarray:
         n = designs.shape[0]
         return np.stack(
             [np.full(n, config.mission.vertical_rise_s), designs[:, 0], designs[:, 1],
              np.radians(designs[:, 2])], axis=1)
 
-    def event_times(self, designs: np.ndarray, config: Config) -> np.ndarray:
+    def _pitch_events_s(self, designs: np.ndarray, config: Any) -> np.ndarray:
         """t0, t1, tf: where eq. (2) changes form."""
         n = designs.shape[0]
         return np.stack([np.full(n, config.mission.vertical_rise_s), designs[:, 0],
                          designs[:, 1]], axis=1)
 
 
+PAPER_PITCH_PROGRAM = LAWS["paper"]
+
+
+@registered
 class PaperFinalPitch(PaperPitchProgram):
     """Eq. (2) with the final pitch theta_f a design variable: [t1_s, tf_s, theta1_deg,
     thetaf_deg]; linear from theta1 at t1 to theta_f at tf (continued past tf)."""
@@ -244,16 +287,18 @@ class PaperFinalPitch(PaperPitchProgram):
     variables: tuple[DesignVariable, ...] = (_T1, _TF, _THETA1, _THETAF)
     summary = "eq. (2) with a free final pitch theta_f at tf"
 
-    def rules(self, designs: np.ndarray, config: Config) -> list[tuple[np.ndarray, str, str]]:
+    def rules(self, designs: np.ndarray, config: Any) -> list[tuple[np.ndarray, str, str]]:
         thetaf = designs[:, 3]
         return [*super().rules(designs, config),
                 ((thetaf <= -90) | (thetaf >= 90), "thetaf_deg",
                  "must be within -90 and 90 deg (exclusive)")]
 
-    def parameters(self, designs: np.ndarray, config: Config) -> np.ndarray:
-        return np.column_stack([super().parameters(designs, config), np.radians(designs[:, 3])])
+    def _parameters(self, designs: np.ndarray, config: Any) -> np.ndarray:
+        return np.column_stack([super()._parameters(designs, config),
+                                np.radians(designs[:, 3])])
 
 
+@registered
 class LinearTangent(PaperFinalPitch):
     """Eq. (2)'s first arc to t1, then tan(theta) linear in time from tan(theta1) at t1 to
     tan(theta_f) at tf (the vacuum-optimal law); design [t1_s, tf_s, theta1_deg, thetaf_deg]."""
@@ -262,15 +307,16 @@ class LinearTangent(PaperFinalPitch):
     code = kernel.LINEAR_TANGENT
     variables: tuple[DesignVariable, ...] = (
         _T1, _TF, DesignVariable("theta1_deg", "deg", 15.0, 40.0, "pitch at t1"),
-        DesignVariable("thetaf_deg", "deg", -40.0, 10.0, "pitch at tf"))
+        DesignVariable("thetaf_deg", "deg", -40.0, 10.0, "pitch at tf", default=0.0))
     summary = "eq. (2)'s first arc, then tan(theta) linear in time"
 
-    def rules(self, designs: np.ndarray, config: Config) -> list[tuple[np.ndarray, str, str]]:
+    def rules(self, designs: np.ndarray, config: Any) -> list[tuple[np.ndarray, str, str]]:
         theta1 = designs[:, 2]
         return [*super().rules(designs, config),
                 (theta1 >= 90, "theta1_deg", "must be below 90 deg (tan(theta) is linear)")]
 
 
+@registered
 class ClosedLoop(GuidanceLaw):
     """Eq. (2)'s first arc to t1 (open loop), then explicit guidance (physics/peg.py) to the
     mission's target, with engine cut-off at the target's inertial speed; design
@@ -280,25 +326,25 @@ class ClosedLoop(GuidanceLaw):
     code = kernel.CLOSED_LOOP
     variables: tuple[DesignVariable, ...] = (
         _T1, DesignVariable("theta1_deg", "deg", 15.0, 40.0, "pitch at t1 (eq. 2)"))
+    settings = ("cycle_s", "terminal_freeze_s", "handover_delay_s")
     closed_loop = True
+    needs_inertial_target = True
     summary = "eq. (2)'s first arc, then PEG-family explicit guidance with cut-off on target"
 
-    def rules(self, designs: np.ndarray, config: Config) -> list[tuple[np.ndarray, str, str]]:
-        from robust_ascent.plan import last_engine_stop_s
-
+    def rules(self, designs: np.ndarray, config: Any) -> list[tuple[np.ndarray, str, str]]:
         t1 = designs[:, 0]
         delay = config.guidance.handover_delay_s
         with np.errstate(invalid="ignore"):
-            stop = last_engine_stop_s(config, t1)
+            stop = nominal_last_stop_s(config.vehicle.elements, t1)
         return [*_first_arc_rules(designs, config, self.design_names),
                 (t1 + delay >= stop, "t1_s",
                  f"(+ handover_delay_s = {delay:g} s) must come before the last engine stops "
                  f"({np.nanmin(stop):.2f} s): guidance needs thrust to steer")]
 
-    def final_time(self, designs: np.ndarray) -> np.ndarray | None:
+    def _final_time_s(self, designs: np.ndarray) -> np.ndarray | None:
         return None
 
-    def parameters(self, designs: np.ndarray, config: Config) -> np.ndarray:
+    def _parameters(self, designs: np.ndarray, config: Any) -> np.ndarray:
         n = designs.shape[0]
         settings = config.guidance
         target = config.target
@@ -315,26 +361,19 @@ class ClosedLoop(GuidanceLaw):
         p[:, peg.CL_FREEZE] = settings.terminal_freeze_s
         return p
 
-    def event_times(self, designs: np.ndarray, config: Config) -> np.ndarray:
+    def _pitch_events_s(self, designs: np.ndarray, config: Any) -> np.ndarray:
         """t0, t1 and the handover."""
         n = designs.shape[0]
         return np.stack([np.full(n, config.mission.vertical_rise_s), designs[:, 0],
                          designs[:, 0] + config.guidance.handover_delay_s], axis=1)
 
-    def cutoff(self, designs: np.ndarray, config: Config) -> np.ndarray:
+    def _cutoff(self, designs: np.ndarray, config: Any) -> np.ndarray:
         """Guidance cuts the engines at the target's inertial speed, watched from handover."""
         out = np.zeros((designs.shape[0], CUTOFF_SIZE))
-        out[:, CUTOFF_KIND] = events.SPEED_INERTIAL
+        out[:, CUTOFF_KIND] = Event.SPEED_INERTIAL
         out[:, CUTOFF_VALUE] = config.target.speed_mps
         out[:, CUTOFF_ARMED_AT] = designs[:, 0] + config.guidance.handover_delay_s
         return out
-
-
-LAWS: dict[str, GuidanceLaw] = {
-    law.name: law for law in (PaperPitchProgram(), PaperFinalPitch(), LinearTangent(),
-                              ClosedLoop())
-}
-PAPER_PITCH_PROGRAM = LAWS["paper"]
 
 
 def law_named(name: str) -> GuidanceLaw:
@@ -346,27 +385,11 @@ def law_named(name: str) -> GuidanceLaw:
                           f"{', '.join(LAWS)}") from None
 
 
-def law_of(config: Config) -> GuidanceLaw:
+def law_of(config: Any) -> GuidanceLaw:
     """The law the configuration's ``[guidance]`` table chooses."""
     return LAWS[config.guidance.law]
 
 
-def with_law(config: Config, name: str) -> Config:
-    """``config`` flying law ``name`` (``--law``): the law's own settings kept where they
-    apply, the configured basic design dropped when the law changes."""
-    law_named(name)
-    guidance = config.guidance.with_law(name)
-    if guidance is config.guidance:
-        return config
-    # validated again as a whole: the target, the basic design and the law must fit
-    from pydantic import ValidationError
-
-    from robust_ascent.config.io import describe_validation_error
-    from robust_ascent.errors import ConfigError
-
-    data = config.toml_data()
-    data["guidance"] = guidance.model_dump(exclude_unset=True)
-    try:
-        return type(config).model_validate(data, strict=False)
-    except ValidationError as exc:
-        raise ConfigError(f"law '{name}': {describe_validation_error(exc)}") from None
+def all_law_settings() -> tuple[str, ...]:
+    """Every law's own settings of the ``[guidance]`` table, in registry order."""
+    return tuple(dict.fromkeys(name for law in LAWS.values() for name in law.settings))

@@ -1,8 +1,10 @@
-"""Compile model objects into the flat SI arrays the kernel flies ("flight plans").
+"""Compile model objects into the flat SI arrays the kernel flies ("flight plans"), and fly them.
 
-This is the one boundary between pydantic models and the physics kernels. Events (ignitions,
-burnouts, separations, t0, t1, tf, end of flight) are computed here, vectorised over the
-batch, and turned into flight segments in which the burning engines do not change.
+This is the one boundary between pydantic models and the physics kernels. The guidance law
+answers in one call (``GuidanceLaw.flight``); the staging events (robust_ascent.staging) and the
+end of flight (robust_ascent.flight_end) are computed here, vectorised over the batch, and
+turned into flight segments in which the burning engines do not change. ``run_kernel`` flies a
+plan on numba's threads.
 """
 
 from __future__ import annotations
@@ -10,18 +12,24 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, replace
 
+import numba
 import numpy as np
 
-from robust_ascent.config.models import Config, ignition_order
+from robust_ascent.config.models import METHODS, Config, Numerics
 from robust_ascent.data.aero_tables import AeroTable, load_aero_table
 from robust_ascent.data.us76 import load_us76_table
 from robust_ascent.errors import ConfigError
-from robust_ascent.guidance import PAPER_PITCH_PROGRAM, GuidanceLaw, law_of
-from robust_ascent.physics import eom, integrator, peg
+from robust_ascent.flight_end import FLIGHT_ENDS
+from robust_ascent.guidance import GuidanceLaw, LawFlight, law_of
+from robust_ascent.physics import flight, peg, state
+from robust_ascent.physics.orbit import cartesian_state, inertial_velocity, orbit_elements
 from robust_ascent.physics.propulsion import mass_flow_kgps
-from robust_ascent.physics.stepping import step_counts
+from robust_ascent.physics.step_control import step_counts
+from robust_ascent.staging import EVENT_EPS_S, element_events, last_stop_s
 
-_EVENT_EPS_S = 1e-9
+PARALLEL_CHUNK = 8
+"""Trajectories a thread takes at a time: flights of different lengths (crashes, cut-offs,
+adaptive steps) then balance over the threads; the results do not depend on it."""
 
 
 @dataclass(frozen=True)
@@ -57,34 +65,40 @@ class ElementArrays:
             payload_mass_kg=np.full(n, config.vehicle.payload_mass_kg),
         )
 
+    @property
+    def liftoff_mass_kg(self) -> np.ndarray:
+        """(N,) payload, dry and propellant masses of every element."""
+        return (self.payload_mass_kg + self.dry_mass_kg.sum(axis=1)
+                + self.propellant_mass_kg.sum(axis=1))
+
 
 @dataclass(frozen=True)
 class FlightPlan:
-    """Everything ``physics.integrator.fly_batch`` needs for a batch of N trajectories."""
+    """Everything ``physics.flight.fly_batch`` needs for a batch of N trajectories."""
 
     law: GuidanceLaw
     designs: np.ndarray  # (N, law.size), rows in the order of law.design_names
     elements: ElementArrays  # the vehicle flown (dispersed in a Monte Carlo)
-    trajectories: integrator.Trajectories
-    segments: integrator.Segments
-    burns: integrator.NominalBurns
-    tables: eom.Tables
-    hold_gamma_rad: float
-    step_s: float  # the RK4 step
-    method: str = "rk4"  # config.models.METHODS
-    tolerance: float = 1e-7  # dopri5's relative error per step
-    max_step_s: float = 20.0  # dopri5's longest step
+    separation_s: np.ndarray  # (N, E) when each element separates (inf: never)
+    trajectories: flight.Trajectories
+    segments: flight.Segments
+    burns: flight.NominalBurns
+    tables: state.Tables
+    numerics: flight.Numerics
 
     @property
     def size(self) -> int:
         return int(self.designs.shape[0])
 
     @property
-    def stepping(self) -> integrator.Stepping:
-        """The kernel's Stepping bundle."""
-        method = integrator.DOPRI5 if self.method == "dopri5" else integrator.RK4
-        return integrator.Stepping(method=method, step_s=self.step_s, tolerance=self.tolerance,
-                                   max_step_s=self.max_step_s)
+    def method(self) -> str:
+        """The stepping method, as config.models.METHODS names it."""
+        return METHODS[self.numerics.method]
+
+    @property
+    def step_s(self) -> float:
+        """The RK4 step (for dopri5, the history's row spacing), s."""
+        return float(self.numerics.step_s)
 
     def max_steps(self) -> int:
         """An upper bound on the history rows of any trajectory flown with RK4 (for history
@@ -99,10 +113,14 @@ class FlightPlan:
             cycles = int(np.ceil(end[:, -1].max() / cycle)) + 1
         return int(steps.max()) + cycles + 2 * end.shape[1] + 4
 
-
-def as_designs(designs: object, law: GuidanceLaw = PAPER_PITCH_PROGRAM) -> np.ndarray:
-    """Designs as a float array of shape (N, law.size) (eq. 16 for the paper's law)."""
-    return law.as_designs(designs)
+    def propellant_left_kg(self, time_s: np.ndarray, mass_kg: np.ndarray) -> np.ndarray:
+        """(N,) propellant aboard at the end of flight (a cut-off's reserve): the final mass
+        less the payload and the dry mass of the elements still attached at ``time_s``;
+        clipped at 0, since a depleted flight's remainder is zero up to rounding."""
+        attached = self.separation_s >= np.asarray(time_s)[:, None] - EVENT_EPS_S
+        el = self.elements
+        dry = el.payload_mass_kg + np.sum(np.where(attached, el.dry_mass_kg, 0.0), axis=1)
+        return np.maximum(np.asarray(mass_kg) - dry, 0.0)
 
 
 def compile_plan(
@@ -125,95 +143,85 @@ def compile_plan(
     (``target_azimuth_deg``).
     """
     law = guidance if guidance is not None else law_of(config)
-    x = law.as_designs(designs)
-    mission = config.mission
-    law.validate(x, config)
+    answer = law.flight(designs, config)
+    x = answer.designs
     n = x.shape[0]
     el = elements if elements is not None else ElementArrays.nominal(config, n)
-    segments = _segments(config, law, x, el)
-    nominal = ElementArrays.nominal(config, n) if law.closed_loop else None
-    burns = _nominal_burns(config, law, x, el if nominal is None else nominal)
-
-    initial = np.zeros((n, 7))
-    initial[:, eom.LONGITUDE] = math.radians(mission.launch_longitude_deg)
-    initial[:, eom.LATITUDE] = math.radians(mission.launch_latitude_deg)
-    initial[:, eom.ALTITUDE] = mission.launch_altitude_m
-    initial[:, eom.FLIGHT_PATH_ANGLE] = 0.5 * math.pi
+    segments, separation = _segments(config, answer, el)
+    burns = _nominal_burns(config, answer)
     if launch_azimuth_deg is None:
-        orbit = mission.target.orbit
+        orbit = config.mission.target.orbit
         launch_azimuth_deg = (
             target_azimuth_deg(config, law, x, aero_table)
             if orbit is not None and orbit.inclination_deg is not None
             else np.full(n, config.launch_azimuth_deg))
-    initial[:, eom.HEADING] = np.radians(90.0 - np.asarray(launch_azimuth_deg, dtype=float))
-    initial[:, eom.MASS] = (el.payload_mass_kg + el.dry_mass_kg.sum(axis=1)
-                            + el.propellant_mass_kg.sum(1))
-
     aero = aero_table or load_aero_table(config.vehicle.aerodynamics.table)
-    atm, spacing = load_us76_table()
-    env = np.zeros(eom.ENV_SIZE)
-    env[eom.ENV_EARTH_RADIUS_M] = config.earth.radius_m
-    env[eom.ENV_SURFACE_GRAVITY_MPS2] = config.earth.surface_gravity_mps2
-    env[eom.ENV_ROTATION_RATE_RADPS] = config.earth.rotation_rate_radps
-    env[eom.ENV_REFERENCE_AREA_M2] = config.vehicle.aerodynamics.reference_area_m2
-    env[eom.ENV_ATMOSPHERE_SPACING_M] = spacing
-    env[eom.ENV_AERO_MACH_CUBIC] = float(config.vehicle.aerodynamics.mach_interpolation == "pchip")
-    mach_index, mach_cells, alpha_index, alpha_cells = aero.kernel_index()
-    env[eom.ENV_MACH_CELLS_PER_UNIT] = mach_cells
-    env[eom.ENV_ALPHA_CELLS_PER_UNIT] = alpha_cells
     scale = np.ones((n, 2)) if aero_scale is None else np.ascontiguousarray(aero_scale, float)
-    trajectories = integrator.Trajectories(
-        initial=initial,
-        law=np.full(n, law.code, dtype=np.int64),
-        params=np.ascontiguousarray(law.parameters(x, config)),
+    trajectories = flight.Trajectories(
+        initial=_initial_states(config, el, launch_azimuth_deg),
+        law=np.full(n, answer.code, dtype=np.int64),
+        params=answer.parameters,
         aero_scale=scale,
-        cutoff=np.ascontiguousarray(law.cutoff(x, config)),
+        cutoff=answer.cutoff,
     )
-    return FlightPlan(
-        law=law,
-        designs=x,
-        elements=el,
-        trajectories=trajectories,
-        segments=segments,
-        burns=burns,
-        tables=eom.Tables(env=env, atm=atm, mach_grid=aero.mach,
-                          alpha_grid_deg=aero.alpha_deg, aero=aero.kernel_array(),
-                          mach_index=mach_index, alpha_index=alpha_index),
-        hold_gamma_rad=math.radians(config.numerics.heading_hold_above_deg),
-        step_s=float(step_s if step_s is not None else config.numerics.step_s),
-        method="rk4" if step_s is not None else config.numerics.method,
-        tolerance=config.numerics.tolerance,
-        max_step_s=config.numerics.max_step_s,
-    )
+    return FlightPlan(law=law, designs=x, elements=el, separation_s=separation,
+                      trajectories=trajectories, segments=segments, burns=burns,
+                      tables=_tables(config, aero), numerics=kernel_numerics(config.numerics,
+                                                                              step_s))
 
 
-def _flight_end(config: Config, law: GuidanceLaw, x: np.ndarray, off: np.ndarray
-                ) -> np.ndarray:
-    """End of flight: tf, min(tf, last engine stop), or the last engine stop where a cut-off
-    condition (mission.flight_end 'speed' or 'energy', or the closed-loop law) ends it."""
-    last_off = np.max(np.where(np.isfinite(off), off, 0.0), axis=1)
-    tf = law.final_time(x)
-    mode = config.mission.flight_end
-    if tf is None or mode in ("speed", "energy"):
-        return last_off
-    if mode == "cutoff":
-        return np.minimum(tf, last_off)
-    return tf.copy()
+def _initial_states(config: Config, el: ElementArrays, azimuth_deg: np.ndarray) -> np.ndarray:
+    """(N, 7) the state at lift-off: on the pad, vertical, at the launch heading."""
+    mission = config.mission
+    initial = np.zeros((el.payload_mass_kg.shape[0], state.STATE_SIZE))
+    initial[:, state.LONGITUDE] = math.radians(mission.launch_longitude_deg)
+    initial[:, state.LATITUDE] = math.radians(mission.launch_latitude_deg)
+    initial[:, state.ALTITUDE] = mission.launch_altitude_m
+    initial[:, state.FLIGHT_PATH_ANGLE] = 0.5 * math.pi
+    initial[:, state.HEADING] = np.radians(90.0 - np.asarray(azimuth_deg, dtype=float))
+    initial[:, state.MASS] = el.liftoff_mass_kg
+    return initial
 
 
-def _segments(config: Config, law: GuidanceLaw, x: np.ndarray, el: ElementArrays
-              ) -> integrator.Segments:
-    """The flight segments, between which the burning engines do not change (eq. 3-6)."""
+def _tables(config: Config, aero: AeroTable) -> state.Tables:
+    """What every trajectory of the batch shares: Earth, reference area, atmosphere, aero."""
+    atm, spacing = load_us76_table()
+    env = np.zeros(state.ENV_SIZE)
+    env[state.ENV_EARTH_RADIUS_M] = config.earth.radius_m
+    env[state.ENV_SURFACE_GRAVITY_MPS2] = config.earth.surface_gravity_mps2
+    env[state.ENV_ROTATION_RATE_RADPS] = config.earth.rotation_rate_radps
+    env[state.ENV_REFERENCE_AREA_M2] = config.vehicle.aerodynamics.reference_area_m2
+    env[state.ENV_ATMOSPHERE_SPACING_M] = spacing
+    cubic = config.vehicle.aerodynamics.mach_interpolation == "pchip"
+    return state.Tables(env=env, atm=atm, **aero.kernel_fields(cubic))
+
+
+def kernel_numerics(numerics: Numerics, step_s: float | None = None) -> flight.Numerics:
+    """The kernel's Numerics bundle of the ``[numerics]`` settings; ``step_s`` flies
+    fixed-step RK4 at that step, whatever ``numerics.method`` says."""
+    method = "rk4" if step_s is not None else numerics.method
+    step = float(step_s if step_s is not None else numerics.step_s)
+    return flight.Numerics(
+        method=METHODS.index(method), step_s=step, tolerance=numerics.tolerance,
+        max_step_s=numerics.max_step_s, cycle_rk4_max_s=step,
+        hold_gamma_rad=math.radians(numerics.heading_hold_above_deg))
+
+
+def _segments(config: Config, answer: LawFlight, el: ElementArrays
+              ) -> tuple[flight.Segments, np.ndarray]:
+    """The flight segments, between which the burning engines do not change (eq. 3-6), and
+    each element's separation time (N, E)."""
+    x = answer.designs
     n = x.shape[0]
     t0 = config.mission.vertical_rise_s
-    ign, burn, sep = _element_events(config, el, law.staging_time(x))
+    ign, burn, sep = element_events(config.vehicle.elements, el.propellant_mass_kg,
+                                    el.mass_flow_kgps, answer.staging_time_s)
     off = np.minimum(burn, sep)
-    t_end = _flight_end(config, law, x, off)
+    end = FLIGHT_ENDS[config.mission.flight_end]
+    t_end = end.end_time_s(answer.final_time_s, last_stop_s(burn, sep))
     burn_in_flight = np.where(burn < sep, burn, np.inf)  # a separated element's burnout is moot
     events = np.concatenate(
-        [law.event_times(x, config), ign, burn_in_flight, sep, t_end[:, None]],
-        axis=1,
-    )
+        [answer.pitch_events_s, ign, burn_in_flight, sep, t_end[:, None]], axis=1)
     seg_end = np.sort(np.minimum(np.where(np.isfinite(events), events, np.inf), t_end[:, None]),
                       axis=1)
     seg_start = np.concatenate([np.zeros((n, 1)), seg_end[:, :-1]], axis=1)
@@ -228,11 +236,11 @@ def _segments(config: Config, law: GuidanceLaw, x: np.ndarray, el: ElementArrays
     seg_drop = np.zeros_like(seg_end)
     for e in range(el.dry_mass_kg.shape[1]):
         # an element separating at the end of flight is still on board at injection
-        separates = sep[:, e] < t_end - _EVENT_EPS_S
-        k = np.sum(seg_end < (sep[:, e] - _EVENT_EPS_S)[:, None], axis=1)
+        separates = sep[:, e] < t_end - EVENT_EPS_S
+        k = np.sum(seg_end < (sep[:, e] - EVENT_EPS_S)[:, None], axis=1)
         rows = np.flatnonzero(separates)
         seg_drop[rows, k[rows]] += dropped_mass[rows, e]
-    return integrator.Segments(
+    segments = flight.Segments(
         end=np.ascontiguousarray(seg_end),
         thrust_vac=seg_thrust,
         exit_area=seg_area,
@@ -240,19 +248,20 @@ def _segments(config: Config, law: GuidanceLaw, x: np.ndarray, el: ElementArrays
         mass_drop=seg_drop,
         vertical=np.ascontiguousarray(mid < t0),
     )
+    return segments, sep
 
 
-def _nominal_burns(config: Config, law: GuidanceLaw, x: np.ndarray, el: ElementArrays
-                   ) -> integrator.NominalBurns:
+def _nominal_burns(config: Config, answer: LawFlight) -> flight.NominalBurns:
     """What guidance knows of the vehicle: the nominal segments' end times, exhaust speeds
     and m / mdot at each segment's start (a (N, 1) stub for laws that need none)."""
-    n = x.shape[0]
-    if not law.closed_loop:
+    n = answer.designs.shape[0]
+    if not answer.guided:
         zero = np.zeros((n, 1))
-        return integrator.NominalBurns(end=zero, exhaust_speed=zero, tau_start=zero)
-    seg = _segments(config, law, x, el)
+        return flight.NominalBurns(end=zero, exhaust_speed=zero, tau_start=zero)
+    el = ElementArrays.nominal(config, n)
+    seg, _ = _segments(config, answer, el)
     start = np.concatenate([np.zeros((n, 1)), seg.end[:, :-1]], axis=1)
-    initial = el.payload_mass_kg + el.dry_mass_kg.sum(axis=1) + el.propellant_mass_kg.sum(1)
+    initial = el.liftoff_mass_kg
     burnt = np.cumsum(seg.mdot * (seg.end - start), axis=1)
     dropped = np.cumsum(seg.mass_drop, axis=1)
     mass_end = initial[:, None] - burnt - dropped  # after each segment's drop
@@ -260,62 +269,41 @@ def _nominal_burns(config: Config, law: GuidanceLaw, x: np.ndarray, el: ElementA
     with np.errstate(divide="ignore", invalid="ignore"):
         exhaust = np.where(seg.mdot > 0.0, seg.thrust_vac / seg.mdot, 0.0)
         tau = np.where(seg.mdot > 0.0, mass_start / seg.mdot, 0.0)
-    return integrator.NominalBurns(end=seg.end, exhaust_speed=np.ascontiguousarray(exhaust),
-                                   tau_start=np.ascontiguousarray(tau))
+    return flight.NominalBurns(end=seg.end, exhaust_speed=np.ascontiguousarray(exhaust),
+                               tau_start=np.ascontiguousarray(tau))
 
 
-def last_engine_stop_s(config: Config, staging_time_s: np.ndarray) -> np.ndarray:
-    """(N,) when the nominal vehicle's last engine stops, for first-staging times t1."""
-    t1 = np.asarray(staging_time_s, dtype=float)
-    _, burn, sep = _element_events(config, ElementArrays.nominal(config, t1.size), t1)
-    off = np.minimum(burn, sep)
-    return np.max(np.where(np.isfinite(off), off, 0.0), axis=1)
+def run_kernel(plan: FlightPlan, *, history: bool = False, threads: int | None = None
+               ) -> flight.Outputs:
+    """The raw kernel outputs (``physics.flight.Outputs``): final states (N, 7), final times,
+    status codes, guidance states, and the history buffer with each trajectory's row count
+    (a (1, 1, 9) stub without history).
+
+    ``threads`` caps numba's threads for this call (restored afterwards).
+    """
+    previous = numba.get_num_threads()
+    if threads is not None:
+        numba.set_num_threads(max(1, min(threads, numba.config.NUMBA_NUM_THREADS)))  # type: ignore[attr-defined]
+    chunk = numba.get_parallel_chunksize()
+    numba.set_parallel_chunksize(PARALLEL_CHUNK)
+    try:
+        rows = plan.max_steps() if history and plan.method == "rk4" else 0
+        if history and not rows:
+            # adaptive steps: a first flight counts the rows (the same steps, deterministically)
+            out = flight.empty_outputs(plan.size, 0)
+            _fly(plan, False, out)
+            rows = int(out.history_count.max())
+        out = flight.empty_outputs(plan.size, rows)
+        _fly(plan, history, out)
+    finally:
+        numba.set_parallel_chunksize(chunk)
+        numba.set_num_threads(previous)
+    return out
 
 
-def _element_events(
-    config: Config, el: ElementArrays, t1: np.ndarray
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Ignition, burnout and separation times (N, E) of every element; inf where none."""
-    elements = config.vehicle.elements
-    n, count = el.dry_mass_kg.shape
-    ign = np.full((n, count), np.inf)
-    burn = np.full((n, count), np.inf)
-    sep = np.full((n, count), np.inf)
-    index = {e.name: i for i, e in enumerate(elements)}
-    for e in ignition_order(elements):
-        element = elements[e]
-        parent = element.ignites_after
-        if parent is not None:
-            ign[:, e] = sep[:, index[parent]]
-        elif element.ignition == "liftoff":
-            ign[:, e] = 0.0
-        else:
-            ign[:, e] = float(element.ignition)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            burn[:, e] = ign[:, e] + el.propellant_mass_kg[:, e] / el.mass_flow_kgps[:, e]
-        mode = element.separation
-        if mode == "burnout":
-            sep[:, e] = burn[:, e]
-        elif mode == "t1":
-            sep[:, e] = t1
-        elif mode == "never":
-            sep[:, e] = np.inf
-        else:
-            sep[:, e] = float(mode)
-    return ign, burn, sep
-
-
-def propellant_left_kg(config: Config, law: GuidanceLaw, designs: np.ndarray,
-                       elements: ElementArrays, time_s: np.ndarray, mass_kg: np.ndarray
-                       ) -> np.ndarray:
-    """(N,) propellant aboard at the end of flight (a cut-off's reserve): the final mass less
-    the payload and the dry mass of the elements still attached at ``time_s``; clipped at 0,
-    since a depleted flight's remainder is zero up to rounding."""
-    _, _, sep = _element_events(config, elements, law.staging_time(designs))
-    attached = sep >= np.asarray(time_s)[:, None] - _EVENT_EPS_S
-    dry = elements.payload_mass_kg + np.sum(np.where(attached, elements.dry_mass_kg, 0.0),
-                                            axis=1)
-    return np.maximum(np.asarray(mass_kg) - dry, 0.0)
+def _fly(plan: FlightPlan, history: bool, out: flight.Outputs) -> None:
+    flight.fly_batch(plan.trajectories, plan.segments, plan.burns, plan.tables, plan.numerics,
+                     history, out)
 
 
 AZIMUTH_ITERATIONS = 8
@@ -332,8 +320,6 @@ def target_azimuth_deg(config: Config, law: GuidanceLaw, designs: np.ndarray,
     secant method on the nominal flight's final inclination, to 1e-4 deg or 8 flights; a
     Monte Carlo sample flies its nominal design's azimuth, as a launch would.
     """
-    from robust_ascent.physics.orbit import cartesian_state, inertial_velocity, orbit_elements
-
     orbit = config.mission.target.orbit
     assert orbit is not None and orbit.inclination_deg is not None
     goal = orbit.inclination_deg
@@ -343,9 +329,7 @@ def target_azimuth_deg(config: Config, law: GuidanceLaw, designs: np.ndarray,
     def inclination(azimuth: np.ndarray) -> np.ndarray:
         plan = compile_plan(config, unique, guidance=law, aero_table=aero_table,
                             launch_azimuth_deg=azimuth)
-        out = integrator.empty_outputs(plan.size, 0)
-        integrator.fly_batch(plan.trajectories, plan.segments, plan.burns, plan.tables,
-                             plan.hold_gamma_rad, plan.stepping, False, out)
+        out = run_kernel(plan)
         lon, lat, h, v, gamma, psi, _ = out.final.T
         r, v_rel = cartesian_state(lon, lat, h, v, gamma, psi, earth.radius_m)
         v_in = inertial_velocity(r, v_rel, earth.rotation_rate_radps)
@@ -379,11 +363,15 @@ def target_azimuth_deg(config: Config, law: GuidanceLaw, designs: np.ndarray,
 
 def with_step(plan: FlightPlan, step_s: float) -> FlightPlan:
     """The same plan flown with fixed-step RK4 at ``step_s``."""
-    return replace(plan, step_s=float(step_s), method="rk4")
+    numerics = plan.numerics._replace(method=flight.RK4, step_s=float(step_s),
+                                      cycle_rk4_max_s=float(step_s))
+    return replace(plan, numerics=numerics)
 
 
 def with_method(plan: FlightPlan, method: str, tolerance: float | None = None) -> FlightPlan:
     """The same plan flown with ``method`` (config.models.METHODS), optionally at another
     dopri5 tolerance."""
-    return replace(plan, method=method,
-                   tolerance=plan.tolerance if tolerance is None else float(tolerance))
+    numerics = plan.numerics._replace(method=METHODS.index(method))
+    if tolerance is not None:
+        numerics = numerics._replace(tolerance=float(tolerance))
+    return replace(plan, numerics=numerics)

@@ -5,30 +5,28 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
-import numba
 import numpy as np
 
+from robust_ascent.config import with_law
 from robust_ascent.config.models import Config, Tolerances
-from robust_ascent.guidance import PAPER_PITCH_PROGRAM, GuidanceLaw, with_law
+from robust_ascent.guidance import PAPER_PITCH_PROGRAM, GuidanceLaw
 from robust_ascent.jsonable import json_float
-from robust_ascent.physics import integrator
+from robust_ascent.physics import flight
 from robust_ascent.physics.orbit import cartesian_state, inertial_velocity, orbit_elements
-from robust_ascent.plan import ElementArrays, FlightPlan, compile_plan, propellant_left_kg
+from robust_ascent.physics.state import MASS
+from robust_ascent.plan import ElementArrays, FlightPlan, compile_plan, run_kernel
 
-STATUS_NAMES = integrator.STATUS_NAMES
-PARALLEL_CHUNK = 8
-"""Trajectories a thread takes at a time: flights of different lengths (crashes, cut-offs,
-adaptive steps) then balance over the threads; the results do not depend on it."""
+STATUS_NAMES = flight.STATUS_NAMES
 
 
 @dataclass(frozen=True)
 class TrajectoryHistory:
-    """Time history of one trajectory: columns of ``integrator.HISTORY_COLUMNS`` (SI, rad)."""
+    """Time history of one trajectory: columns of ``flight.HISTORY_COLUMNS`` (SI, rad)."""
 
     data: np.ndarray  # (steps, 9)
 
     def column(self, name: str) -> np.ndarray:
-        return self.data[:, integrator.HISTORY_COLUMNS.index(name)]
+        return self.data[:, flight.HISTORY_COLUMNS.index(name)]
 
     def as_table(self) -> dict[str, np.ndarray]:
         """Columns in report units: time_s, altitude_m, speed_mps, angles in degrees, mass_kg."""
@@ -90,7 +88,7 @@ class SimulationResult:
 
     @property
     def ok(self) -> np.ndarray:
-        return self.status_code == integrator.STATUS_OK
+        return self.status_code == flight.Status.OK
 
     def speed_in(self, frame: str) -> np.ndarray:
         """Final speed in ``frame`` ("inertial" or "relative"), m/s."""
@@ -179,44 +177,9 @@ def fly(
               for i in range(plan.size))
         if history else None
     )
-    left = propellant_left_kg(config, plan.law, plan.designs, plan.elements, out.final_time,
-                              out.final[:, 6])
+    left = plan.propellant_left_kg(out.final_time, out.final[:, MASS])
     return terminal_result(plan.designs, out.final, out.final_time, out.status, config,
                            histories, law=plan.law, propellant_left_kg=left)
-
-
-def run_kernel(
-    plan: FlightPlan, *, history: bool = False, threads: int | None = None
-) -> integrator.Outputs:
-    """The raw kernel outputs (``integrator.Outputs``): final states (N, 7), final times,
-    status codes, guidance states, and the history buffer with each trajectory's row count
-    (a (1, 1, 9) stub without history).
-
-    ``threads`` caps numba's threads for this call (restored afterwards).
-    """
-    previous = numba.get_num_threads()
-    if threads is not None:
-        numba.set_num_threads(max(1, min(threads, numba.config.NUMBA_NUM_THREADS)))  # type: ignore[attr-defined]
-    chunk = numba.get_parallel_chunksize()
-    numba.set_parallel_chunksize(PARALLEL_CHUNK)
-    try:
-        rows = plan.max_steps() if history and plan.method == "rk4" else 0
-        if history and not rows:
-            # adaptive steps: a first flight counts the rows (the same steps, deterministically)
-            out = integrator.empty_outputs(plan.size, 0)
-            _fly(plan, False, out)
-            rows = int(out.history_count.max())
-        out = integrator.empty_outputs(plan.size, rows)
-        _fly(plan, history, out)
-    finally:
-        numba.set_parallel_chunksize(chunk)
-        numba.set_num_threads(previous)
-    return out
-
-
-def _fly(plan: FlightPlan, history: bool, out: integrator.Outputs) -> None:
-    integrator.fly_batch(plan.trajectories, plan.segments, plan.burns, plan.tables,
-                         plan.hold_gamma_rad, plan.stepping, history, out)
 
 
 def terminal_result(

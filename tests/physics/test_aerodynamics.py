@@ -16,6 +16,7 @@ from robust_ascent.physics.aerodynamics import (
     bracket_index,
     bracket_indexed,
 )
+from robust_ascent.physics.state import ENV_SIZE, Tables
 
 TABLE = load_aero_table("atlas_slv3c")
 KERNEL = TABLE.kernel_array()
@@ -83,7 +84,8 @@ def test_clamped_in_mach_extrapolated_in_alpha_outside_the_table():
 def test_indexed_look_up_is_bitwise_the_binary_search(cubic):
     """The kernel's O(1) look-up (index tables) gives exactly the binary search's values, at
     random points, on every node, just beside them and outside the table."""
-    mach_index, mach_cells, alpha_index, alpha_cells = TABLE.kernel_index()
+    # the kernel reads its table from the batch's Tables bundle
+    table = Tables(env=np.zeros(ENV_SIZE), atm=np.zeros((2, 4)), **TABLE.kernel_fields(cubic))
     rng = np.random.default_rng(5)
     nodes = np.concatenate([TABLE.mach, np.nextafter(TABLE.mach, -np.inf),
                             np.nextafter(TABLE.mach, np.inf)])
@@ -93,9 +95,7 @@ def test_indexed_look_up_is_bitwise_the_binary_search(cubic):
         nodes.size)])
     for mach, alpha in zip(machs, alphas, strict=True):
         a = math.radians(alpha)
-        fast = aero_coefficients_indexed(mach, a, TABLE.mach, mach_index, mach_cells,
-                                         TABLE.alpha_deg, alpha_index, alpha_cells, KERNEL,
-                                         cubic)
+        fast = aero_coefficients_indexed(mach, a, table)
         assert fast == aero_coefficients(mach, a, TABLE.mach, TABLE.alpha_deg, KERNEL, cubic)
 
 

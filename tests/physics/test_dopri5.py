@@ -10,9 +10,10 @@ import numpy as np
 import pytest
 
 from robust_ascent.physics import dopri5
-from robust_ascent.physics.eom import derivatives
-from robust_ascent.physics.eom_fast import derivatives_fast
+from robust_ascent.physics.eom import Rhs, derivatives
 from robust_ascent.plan import compile_plan
+
+import eom_oracle
 
 
 def _row(text: str) -> list[Fraction]:
@@ -162,11 +163,12 @@ FLOOR = np.array([1e-6, 1e-6, 1.0, 1.0, 1e-4, 1e-4, 1.0, 1e-3])  # rad/s, m/s, m
 
 
 @pytest.mark.parametrize("law", ["paper", "linear-tangent", "closed-loop"])
-def test_fast_right_hand_side_agrees_with_eq1_to_rounding(config, law):
-    """derivatives_fast (shared reciprocals) against eom.derivatives over random states,
-    vertical, holding and free: within 1e-13 relative, or 1e-13 of the size of the terms of a
-    rate that cancel (gamma's: gravity against lift and centrifugal, about 1e-4 rad/s)."""
-    from robust_ascent.guidance import with_law
+def test_right_hand_side_agrees_with_eq1_as_printed(config, law):
+    """physics.eom.derivatives (shared reciprocals, O(1) aerodynamic look-up) against eq. (1)
+    written term by term (tests/eom_oracle.py) over random states, vertical, holding and free:
+    within 1e-13 relative, or 1e-13 of the size of the terms of a rate that cancel (gamma's:
+    gravity against lift and centrifugal, about 1e-4 rad/s)."""
+    from robust_ascent.config import with_law
 
     cfg = with_law(config, law)
     x = {"paper": [153.54, 365.49, 25.34], "linear-tangent": [160.0, 330.0, 26.0, -7.0],
@@ -183,10 +185,10 @@ def test_fast_right_hand_side_agrees_with_eq1_to_rounding(config, law):
         k = rng.integers(seg.end.shape[1])
         t = rng.uniform(0.0, 400.0)
         for vertical, holding in ((True, True), (False, True), (False, False)):
-            args = (t, state, seg.thrust_vac[0, k], seg.exit_area[0, k], seg.mdot[0, k],
-                    vertical, holding, int(plan.trajectories.law[0]), params, gstate,
-                    plan.tables, 1.1, 0.9)
-            ref = np.array(derivatives(*args))
-            fast = np.array(derivatives_fast(*args))
+            rhs = Rhs(seg.thrust_vac[0, k], seg.exit_area[0, k], seg.mdot[0, k], vertical,
+                      holding, int(plan.trajectories.law[0]), params, gstate, plan.tables,
+                      1.1, 0.9)
+            ref = np.array(eom_oracle.derivatives(t, state, rhs))
+            fast = np.array(derivatives(t, state, rhs))
             scale = np.maximum(np.abs(ref), FLOOR)
             assert np.all(np.abs(fast - ref) <= 1e-13 * scale), (state, vertical, holding)

@@ -9,10 +9,10 @@ import math
 import numpy as np
 import pytest
 
-from robust_ascent.physics import eom
-from robust_ascent.plan import compile_plan, with_method, with_step
-from robust_ascent.reference import fly_reference
-from robust_ascent.simulate import fly, run_kernel, simulate
+from robust_ascent.physics import state
+from robust_ascent.plan import compile_plan, run_kernel, with_method, with_step
+from robust_ascent.reference import reference_outputs
+from robust_ascent.simulate import fly, simulate
 
 from conftest import BASIC_DESIGN, PAPER_DESIGNS
 
@@ -22,8 +22,8 @@ FLOW = 2580329.28 / (430.0 * 9.80665)  # kg/s per engine, T_vac / (Isp g0)
 def _vacuum_nonrotating_vertical(plan):
     """Gravity, rotation, aerodynamics and back-pressure off; thrust kept along the velocity."""
     env = plan.tables.env.copy()
-    env[eom.ENV_SURFACE_GRAVITY_MPS2] = 0.0
-    env[eom.ENV_ROTATION_RATE_RADPS] = 0.0
+    env[state.ENV_SURFACE_GRAVITY_MPS2] = 0.0
+    env[state.ENV_ROTATION_RATE_RADPS] = 0.0
     seg = plan.segments
     return dataclasses.replace(
         plan,
@@ -133,7 +133,7 @@ def test_batch_equals_one_at_a_time(config, method):
 
 
 def _altitude_errors(config, plan, steps):
-    reference = np.array([fly_reference(plan, i)[0][2] for i in range(plan.size)])
+    reference = reference_outputs(plan).final[:, state.ALTITUDE]
     return np.array([fly(with_step(plan, s), config).altitude_m - reference for s in steps])
 
 
@@ -144,7 +144,7 @@ def test_rk4_is_fourth_order_on_a_smooth_model(config):
     cfg = config.model_copy(
         update={"mission": config.mission.model_copy(update={"vertical_rise_s": 16.0})})
     plan = compile_plan(cfg, [(144.0, 352.0, 25.0), (128.0, 352.0, 28.0), (144.0, 336.0, 22.0)])
-    aero = plan.tables.aero.copy()
+    aero = plan.tables.aero.copy()  # C_D, C_L and their Mach slopes
     aero[0], aero[1:] = 0.3, 0.0
     plan = dataclasses.replace(plan, tables=plan.tables._replace(aero=aero))
     errors = _altitude_errors(cfg, plan, (16.0, 8.0, 4.0))
@@ -265,16 +265,19 @@ def test_sensitivity_to_the_heading_hold_angle(config):
         assert abs(other.inclination_deg[0] - base.inclination_deg[0]) < 0.3
 
 
-RK4_BASIC = ("0x1.a115714541c06p+17", "0x1.d237938e9d45cp+12", "0x1.33a9405c4d3e6p+17")
-RK4_CLOSED_LOOP = ("0x1.86a002d199a3bp+17", "0x1.cd3e847d8956cp+12", "0x1.358da21ce3282p+17",
-                   "0x1.6cf6576bcb3bdp+8")
+RK4_BASIC = ("0x1.a115714f23b5bp+17", "0x1.d2379385ba37dp+12", "0x1.33a9405c4d396p+17")
+RK4_CLOSED_LOOP = ("0x1.86a002d1999c7p+17", "0x1.cd3e8463dc1a0p+12", "0x1.358da23085b10p+17",
+                   "0x1.6cf65766514cap+8")
 
 
 def test_rk4_is_bitwise_what_it_was(config):
-    """numerics.method = 'rk4' at 2 s flies bit for bit what the code before the adaptive
-    method did (the committed tables were made with it): final h, V, m of the basic design
-    and h, V, m, cut-off time of the closed-loop optimum, as float.hex of that code's run."""
-    from robust_ascent.guidance import with_law
+    """numerics.method = 'rk4' at 2 s flies bit for bit what it flew when these values were
+    pinned: final h, V, m of the basic design and h, V, m, cut-off time of the closed-loop
+    optimum, as float.hex. Re-pinned once when the two flight loops became one (issue 15: one
+    right-hand side, the Illinois event locator): against the values before, the basic design
+    moved by +0.3 mm and -8.5e-6 m/s, the closed-loop one by -2.4e-5 m/s, +0.6 g and -3e-7 s
+    (docs/model.md, "Numerics")."""
+    from robust_ascent.config import with_law
 
     rk4 = _with_numerics(config, method="rk4")
     basic = simulate(rk4, [BASIC_DESIGN])
@@ -292,7 +295,7 @@ def test_adaptive_error_falls_with_the_tolerance(config):
     within RK4 at 2 s (3.4 m, 0.0064 m/s on benchmarks/throughput.py's designs), bounded here
     by 2 m and 0.01 m/s."""
     plan = with_method(compile_plan(config, PAPER_DESIGNS), "dopri5")
-    reference = np.array([fly_reference(plan, i)[0] for i in range(plan.size)])
+    reference = reference_outputs(plan).final
 
     def worst(tolerance):
         out = fly(with_method(plan, "dopri5", tolerance), config)
@@ -317,7 +320,7 @@ def test_adaptive_takes_under_half_the_evaluations_of_rk4(config):
 def test_adaptive_steps_end_on_every_guidance_cycle(config):
     """Closed loop under dopri5: a step ends on every cycle (each is a history row); on the
     cycles the step is one RK4 step, so the flight costs no more evaluations than RK4's."""
-    from robust_ascent.guidance import with_law
+    from robust_ascent.config import with_law
 
     guided = with_law(config, "closed-loop")
     plan = compile_plan(guided, [(153.55, 27.06)])

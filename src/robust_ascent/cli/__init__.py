@@ -17,12 +17,13 @@ from robust_ascent.cli.optimize import cmd_optimize
 from robust_ascent.cli.reproduce import cmd_reproduce
 from robust_ascent.cli.sensitivity import cmd_sensitivity
 from robust_ascent.cli.simulate import cmd_config, cmd_simulate, cmd_study
-from robust_ascent.config.io import printable
+from robust_ascent.config.io import PACKAGED_VEHICLES, printable
 from robust_ascent.errors import ExecutionError, RobustAscentError
+from robust_ascent.guidance import LAWS
 
 __all__ = ["build_parser", "main", "parse_design"]
 
-LAW_LIST = "paper | paper-final-pitch | linear-tangent | closed-loop"
+LAW_LIST = " | ".join(LAWS)
 
 
 def path_argument(text: str) -> Path:
@@ -45,7 +46,7 @@ def out_folder(text: str) -> Path:
     return path_argument(text)
 
 
-VEHICLES = "paper-slv | delta-iii"
+VEHICLES = " | ".join(PACKAGED_VEHICLES)
 DESCRIPTIONS = {
     "config": (
         "Show a packaged configuration (vehicle, mission, Earth, numerics, uncertainty) as TOML "

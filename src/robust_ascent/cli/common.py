@@ -57,8 +57,8 @@ def parse_design(text: str, law: Any = None) -> tuple[float, ...]:
 
 def load_cli_config(args: argparse.Namespace) -> Any:
     """The --config file (or the --vehicle, or the default), with --law applied."""
-    from robust_ascent.config import load_config
-    from robust_ascent.guidance import LAWS, with_law
+    from robust_ascent.config import load_config, with_law
+    from robust_ascent.guidance import LAWS
 
     config_file = getattr(args, "config", None)
     vehicle = getattr(args, "vehicle", None)

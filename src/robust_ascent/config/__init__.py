@@ -5,6 +5,7 @@ from robust_ascent.config.io import (
     default_config_text,
     load_config,
     parse_config,
+    with_law,
 )
 from robust_ascent.config.models import (
     Aerodynamics,
@@ -35,4 +36,5 @@ __all__ = [
     "default_config_text",
     "load_config",
     "parse_config",
+    "with_law",
 ]

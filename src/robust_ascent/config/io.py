@@ -13,6 +13,7 @@ from pydantic import BaseModel, ValidationError
 
 from robust_ascent.config.models import Config
 from robust_ascent.errors import ConfigError
+from robust_ascent.guidance import law_named
 
 DEFAULT_CONFIG_RESOURCE = "default.toml"
 PACKAGED_VEHICLES = {"paper-slv": "default.toml", "delta-iii": "delta-iii.toml"}
@@ -106,6 +107,23 @@ def load_config(path: str | Path | None = None, *, vehicle: str | None = None) -
         located = config.vehicle.model_copy(update={"aerodynamics": aero})
         config = config.model_copy(update={"vehicle": located})
     return config
+
+
+def with_law(config: Config, name: str) -> Config:
+    """``config`` flying guidance law ``name`` (``--law``): the law's own settings kept where
+    they apply, the configured basic design dropped when the law changes; validated again as
+    a whole (the target, the basic design and the law must fit), a one-line ConfigError if not.
+    """
+    law_named(name)
+    guidance = config.guidance.with_law(name)
+    if guidance is config.guidance:
+        return config
+    data = config.toml_data()
+    data["guidance"] = guidance.model_dump(exclude_unset=True)
+    try:
+        return type(config).model_validate(data, strict=False)
+    except ValidationError as exc:
+        raise ConfigError(f"law '{name}': {describe_validation_error(exc)}") from None
 
 
 def _looks_like_path(table: str) -> bool:

@@ -9,11 +9,23 @@ from __future__ import annotations
 
 import math
 import re
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
 from robust_ascent.config.uncertainty import OneLine, Uncertainty
+from robust_ascent.errors import DesignError
+from robust_ascent.flight_end import FLIGHT_ENDS, flight_end_help
+from robust_ascent.guidance import LAWS, all_law_settings, law_of
+from robust_ascent.physics.propulsion import mass_flow_kgps
+from robust_ascent.staging import ignition_order
+
+if TYPE_CHECKING:  # the names as types; at run time the Literals come from the registries
+    LawName = str
+    FlightEndName = str
+else:
+    LawName = Literal[tuple(LAWS)]
+    FlightEndName = Literal[tuple(FLIGHT_ENDS)]
 
 SEA_LEVEL_PRESSURE_PA = 101325.0
 MAX_EVENT_TIME_S = 86400.0
@@ -102,7 +114,7 @@ class Element(_Strict):
     @property
     def mass_flow_kgps(self) -> float:
         """Total mass flow of the element's engines, T_vac / (Isp g0) (eq. 1, eq. 6)."""
-        return self.engine_count * self.thrust_vac_per_engine_n / (self.isp_vac_s * 9.80665)
+        return mass_flow_kgps(self.engine_count * self.thrust_vac_per_engine_n, self.isp_vac_s)
 
 
 class Aerodynamics(_Strict):
@@ -142,7 +154,7 @@ class Vehicle(_Strict):
                 )
             if parent is not None and parent == element.name:
                 raise ValueError(f"element '{element.name}' cannot ignite on its own separation")
-        ignition_order(self.elements)
+        ignition_order(self.elements)  # ValueError naming an element on a cycle
         if not any(e.ignition in ("liftoff", 0.0) for e in self.elements):
             raise ValueError("no element ignites at lift-off: set ignition = \"liftoff\"")
         by_name = {e.name: e for e in self.elements}
@@ -171,29 +183,6 @@ class Vehicle(_Strict):
     @property
     def liftoff_mass_kg(self) -> float:
         return self.payload_mass_kg + sum(e.gross_mass_kg for e in self.elements)
-
-
-def ignition_order(elements: tuple[Element, ...]) -> list[int]:
-    """Indices of the elements in an order where each comes after the one that ignites it."""
-    index = {e.name: i for i, e in enumerate(elements)}
-    order: list[int] = []
-    state = [0] * len(elements)  # 0 new, 1 visiting, 2 done
-
-    def visit(i: int) -> None:
-        if state[i] == 2:
-            return
-        if state[i] == 1:
-            raise ValueError(f"ignition events form a cycle through element '{elements[i].name}'")
-        state[i] = 1
-        parent = elements[i].ignites_after
-        if parent is not None:
-            visit(index[parent])
-        state[i] = 2
-        order.append(i)
-
-    for i in range(len(elements)):
-        visit(i)
-    return order
 
 
 class OrbitTarget(_Strict):
@@ -269,14 +258,7 @@ class Mission(_Strict):
         90.0, ge=0, lt=360, description="clockwise from north; 90 = due east"
     )
     vertical_rise_s: float = Field(10.0, gt=0, le=600, description="t0 of eq. (2)")
-    flight_end: Literal["tf", "cutoff", "speed", "energy"] = Field(
-        "tf",
-        description="open-loop laws: 'tf': the flight ends at the design's tf, coasting if the "
-        "propellant runs out first; 'cutoff': at tf or when the last engine stops, whichever "
-        "is first; 'speed': engines cut at the target speed; 'energy': at the target's "
-        "orbital energy ('depleted' if the propellant runs out first). The closed-loop law "
-        "always cuts off on its target.",
-    )
+    flight_end: FlightEndName = Field("tf", description=flight_end_help())
     target: Target = Target()
     basic_design: Design = Design(t1_s=153.54, tf_s=365.49, theta1_deg=25.34)
 
@@ -335,18 +317,20 @@ class Numerics(_Strict):
     )
 
 
-_CLOSED_LOOP_SETTINGS = ("cycle_s", "terminal_freeze_s", "handover_delay_s")
+LAW_SETTINGS = all_law_settings()
+"""The laws' own fields of ``[guidance]`` (each law names its own: GuidanceLaw.settings)."""
 
 
 class Guidance(_Strict):
     """The guidance law (robust_ascent.guidance) and its settings; docs/model.md, "Guidance".
 
     ``design`` is the design flown when none is given, keyed by the law's design names
-    (default: the mission's basic design, as far as the law shares its variables).
+    (default: the mission's basic design, as far as the law shares its variables). The other
+    fields are the settings of the law that names them (``GuidanceLaw.settings``):
     ``cycle_s``, ``terminal_freeze_s`` and ``handover_delay_s`` belong to 'closed-loop'.
     """
 
-    law: Literal["paper", "paper-final-pitch", "linear-tangent", "closed-loop"] = "paper"
+    law: LawName = "paper"
     design: dict[str, float] | None = Field(None, strict=False)
     cycle_s: float = Field(2.0, ge=0.1, le=30, description="guidance cycle (closed-loop)")
     terminal_freeze_s: float = Field(
@@ -358,15 +342,14 @@ class Guidance(_Strict):
 
     @model_validator(mode="after")
     def _settings_of_the_law(self) -> Guidance:
-        if self.law != "closed-loop":
-            foreign = [n for n in _CLOSED_LOOP_SETTINGS if n in self.model_fields_set]
-            if foreign:
-                raise ValueError(f"{foreign[0]} is a setting of law 'closed-loop', not of "
-                                 f"'{self.law}': remove it or choose law = \"closed-loop\"")
+        law = LAWS[self.law]
+        foreign = [n for n in LAW_SETTINGS
+                   if n in self.model_fields_set and n not in law.settings]
+        if foreign:
+            owner = next(other.name for other in LAWS.values() if foreign[0] in other.settings)
+            raise ValueError(f"{foreign[0]} is a setting of law '{owner}', not of "
+                             f"'{self.law}': remove it or choose law = \"{owner}\"")
         if self.design is not None:
-            from robust_ascent.guidance import LAWS
-
-            law = LAWS[self.law]
             names = law.design_names
             if set(self.design) != set(names):
                 raise ValueError(f"design must give exactly {', '.join(names)} for law "
@@ -379,9 +362,8 @@ class Guidance(_Strict):
         """These settings for another law: its own settings kept where they apply."""
         if law == self.law:
             return self
-        keep = {n: getattr(self, n) for n in _CLOSED_LOOP_SETTINGS
-                if n in self.model_fields_set} if law == "closed-loop" else {}
-        return Guidance(law=law, **keep)  # type: ignore[arg-type]
+        keep = {n: getattr(self, n) for n in LAWS[law].settings if n in self.model_fields_set}
+        return Guidance(law=law, **keep)
 
 
 class Config(_Strict):
@@ -399,8 +381,9 @@ class Config(_Strict):
         closed-loop settings of another law, the state targets beside an orbit, the launch
         azimuth beside a target inclination), so that it reloads to the same Config."""
         data = self.model_dump(mode="json", exclude_none=True)
-        if self.guidance.law != "closed-loop":
-            for name in _CLOSED_LOOP_SETTINGS:
+        own = law_of(self).settings
+        for name in LAW_SETTINGS:
+            if name not in own:
                 data["guidance"].pop(name, None)
         orbit = self.mission.target.orbit
         if orbit is not None:
@@ -449,9 +432,6 @@ class Config(_Strict):
     @model_validator(mode="after")
     def _basic_design_flies(self) -> Config:
         """The design flown by default passes the law's own checks (the one copy of them)."""
-        from robust_ascent.errors import DesignError
-        from robust_ascent.guidance import law_of
-
         law = law_of(self)
         where = "guidance.design" if self.guidance.design is not None else "mission.basic_design"
         try:
@@ -462,13 +442,14 @@ class Config(_Strict):
 
     @model_validator(mode="after")
     def _laws_take_the_target(self) -> Config:
-        target = self.target
-        law = self.guidance.law
-        if target.velocity_frame == "relative" and (
-                law == "closed-loop" or self.mission.flight_end == "energy"):
-            what = "the closed-loop law" if law == "closed-loop" else "flight_end = \"energy\""
-            raise ValueError(f"{what} needs an inertial target: set mission.target."
-                             "velocity_frame = \"inertial\"")
+        if self.target.velocity_frame == "relative":
+            law = law_of(self)
+            end = self.mission.flight_end
+            what = (f"law '{law.name}'" if law.needs_inertial_target else
+                    f"flight_end = \"{end}\"" if FLIGHT_ENDS[end].needs_inertial_target else None)
+            if what is not None:
+                raise ValueError(f"{what} needs an inertial target: set mission.target."
+                                 "velocity_frame = \"inertial\"")
         return self
 
     @model_validator(mode="after")

@@ -8,6 +8,7 @@ from dataclasses import dataclass
 from functools import cached_property, lru_cache
 from importlib import resources
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from scipy.interpolate import PchipInterpolator
@@ -44,6 +45,15 @@ class AeroTable:
         """(Mach index, cells per unit Mach, alpha index, cells per degree): the O(1) look-up
         tables of physics.aerodynamics.bracket_index, computed once per table."""
         return self._kernel_index
+
+    def kernel_fields(self, mach_cubic: bool) -> dict[str, Any]:
+        """The table as the integrator reads it (the aerodynamic fields of physics.state.Tables),
+        cubic Hermite (PCHIP) in Mach or, for ``mach_cubic`` false, linear."""
+        mach_index, mach_per_unit, alpha_index, alpha_per_unit = self._kernel_index
+        return {"mach_grid": self.mach, "mach_index": mach_index,
+                "mach_cells_per_unit": mach_per_unit, "alpha_grid_deg": self.alpha_deg,
+                "alpha_index": alpha_index, "alpha_cells_per_unit": alpha_per_unit,
+                "aero": self._kernel_array, "mach_cubic": bool(mach_cubic)}
 
     @cached_property
     def _kernel_index(self) -> tuple[np.ndarray, float, np.ndarray, float]:

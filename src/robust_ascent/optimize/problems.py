@@ -31,7 +31,7 @@ from robust_ascent.config.models import Config
 from robust_ascent.data.aero_tables import load_aero_table
 from robust_ascent.guidance import law_of
 from robust_ascent.optimize.study import Study, study_bounds
-from robust_ascent.physics.integrator import CUTOFF_KIND, STATUS_DEPLETED
+from robust_ascent.physics.flight import Status
 from robust_ascent.plan import compile_plan
 from robust_ascent.simulate import fly
 from robust_ascent.uncertainty import dispersed_inputs, sample_factors
@@ -155,7 +155,7 @@ class DesignEvaluator:
         self.samples = study.robust.samples if mode != "deterministic" else 0
         self.aero_table = load_aero_table(config.vehicle.aerodynamics.table)
         probe = self.law.as_designs(self.law.basic_design(config))
-        self.reliability = bool(self.law.cutoff(probe, config)[0, CUTOFF_KIND] != 0)
+        self.reliability = self.law.flight(probe, config).has_cutoff
         self._fixed_factors = self.draw_factors(0) if self.samples else None
         self.trajectories = 0
 
@@ -190,7 +190,7 @@ class DesignEvaluator:
         target = self.config.target
         h = result.altitude_m.reshape(p, width)
         ok = result.ok.reshape(p, width)
-        depleted = (result.status_code == STATUS_DEPLETED).reshape(p, width)
+        depleted = (result.status_code == Status.DEPLETED).reshape(p, width)
         mass = result.mass_kg.reshape(p, width)
         miss = result.target_misses(target)[::width]
         reached = result.reached(self.config.target, self.study.constraints.tolerances).reshape(

@@ -24,7 +24,8 @@ bitwise the same coefficients.
 import math
 
 import numpy as np
-from numba import njit
+
+from robust_ascent.physics.jit import inline_kernel, kernel
 
 CD = 0
 CL = 1
@@ -34,7 +35,8 @@ MAX_INDEX_CELLS = 100_000
 """Index tables hold at most this many cells (a finer grid only costs correction steps)."""
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+
+@inline_kernel
 def _bracket(grid: np.ndarray, x: float) -> tuple[int, float]:
     """Index i and weight w with x = (1 - w) grid[i] + w grid[i + 1], clamped to the grid."""
     n = grid.shape[0]
@@ -53,7 +55,7 @@ def _bracket(grid: np.ndarray, x: float) -> tuple[int, float]:
     return lo, (x - grid[lo]) / (grid[lo + 1] - grid[lo])
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@inline_kernel
 def _bracket_extrapolating(grid: np.ndarray, x: float) -> tuple[int, float]:
     """As _bracket for x >= grid[0], but beyond the last node w > 1 (linear extrapolation)."""
     n = grid.shape[0]
@@ -75,7 +77,7 @@ def bracket_index(grid: np.ndarray) -> tuple[np.ndarray, float]:
     return np.ascontiguousarray(index, dtype=np.int64), per_unit
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@inline_kernel
 def bracket_indexed(grid: np.ndarray, index: np.ndarray, cells_per_unit: float, x: float
                     ) -> tuple[int, float]:
     """As ``_bracket`` (the same interval, hence bitwise the same weight) in O(1): the index
@@ -94,7 +96,7 @@ def bracket_indexed(grid: np.ndarray, index: np.ndarray, cells_per_unit: float, 
     return i, (x - grid[i]) / (grid[i + 1] - grid[i])
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@inline_kernel
 def _bracket_indexed_extrapolating(grid: np.ndarray, index: np.ndarray, cells_per_unit: float,
                                    x: float) -> tuple[int, float]:
     """As _bracket_extrapolating, by ``bracket_indexed``."""
@@ -104,7 +106,7 @@ def _bracket_indexed_extrapolating(grid: np.ndarray, index: np.ndarray, cells_pe
     return bracket_indexed(grid, index, cells_per_unit, x)
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@inline_kernel
 def _interpolate(i: int, w: float, j: int, wa: float, alpha_rad: float, mach_grid: np.ndarray,
                  aero: np.ndarray, mach_cubic: bool) -> tuple[float, float]:
     """(C_D, C_L) in the table cell (i, j) at weights w (Mach) and wa (alpha)."""
@@ -137,7 +139,7 @@ def _interpolate(i: int, w: float, j: int, wa: float, alpha_rad: float, mach_gri
     return cd, cl
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def aero_coefficients(
     mach: float,
     alpha_rad: float,
@@ -153,29 +155,18 @@ def aero_coefficients(
     return _interpolate(i, w, j, wa, alpha_rad, mach_grid, aero, mach_cubic)
 
 
-@njit(cache=True, inline="always", error_model="numpy")
-def aero_coefficients_indexed(
-    mach: float,
-    alpha_rad: float,
-    mach_grid: np.ndarray,
-    mach_index: np.ndarray,
-    mach_cells_per_unit: float,
-    alpha_grid_deg: np.ndarray,
-    alpha_index: np.ndarray,
-    alpha_cells_per_unit: float,
-    aero: np.ndarray,
-    mach_cubic: bool,
-) -> tuple[float, float]:
+@inline_kernel
+def aero_coefficients_indexed(mach: float, alpha_rad: float, table) -> tuple[float, float]:
     """``aero_coefficients`` with O(1) look-ups (index tables of ``bracket_index``): bitwise
-    the same values."""
+    the same values. ``table``: the batch's physics.state.Tables (its aerodynamic fields)."""
     alpha_deg = abs(alpha_rad) * 57.29577951308232
-    i, w = bracket_indexed(mach_grid, mach_index, mach_cells_per_unit, mach)
-    j, wa = _bracket_indexed_extrapolating(alpha_grid_deg, alpha_index, alpha_cells_per_unit,
-                                           alpha_deg)
-    return _interpolate(i, w, j, wa, alpha_rad, mach_grid, aero, mach_cubic)
+    i, w = bracket_indexed(table.mach_grid, table.mach_index, table.mach_cells_per_unit, mach)
+    j, wa = _bracket_indexed_extrapolating(table.alpha_grid_deg, table.alpha_index,
+                                           table.alpha_cells_per_unit, alpha_deg)
+    return _interpolate(i, w, j, wa, alpha_rad, table.mach_grid, table.aero, table.mach_cubic)
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@inline_kernel
 def drag_lift_n(
     density_kgpm3: float, speed_mps: float, reference_area_m2: float, cd: float, cl: float
 ) -> tuple[float, float]:

@@ -14,12 +14,13 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+
+from robust_ascent.physics.jit import inline_kernel
 
 TABLE_COLUMNS = ("temperature_k", "log_pressure_pa", "log_density_kgpm3", "speed_of_sound_mps")
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@inline_kernel
 def atmosphere(
     altitude_m: float, table: np.ndarray, spacing_m: float
 ) -> tuple[float, float, float, float]:

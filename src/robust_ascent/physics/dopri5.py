@@ -27,9 +27,9 @@ order conditions (order 5 for b, 4 for b*) in exact arithmetic.
 
 import math
 
-from robust_ascent.physics.eom import STATE_SIZE
-from robust_ascent.physics.eom_fast import derivatives_fast
+from robust_ascent.physics.eom import derivatives
 from robust_ascent.physics.jit import inline_kernel, kernel
+from robust_ascent.physics.state import STATE_SIZE
 
 C2 = 1.0 / 5.0
 C3 = 3.0 / 10.0
@@ -86,109 +86,56 @@ EVALUATIONS_PER_STEP = 6
 
 
 @inline_kernel
-def _plus1(s, dt, a1, k1):
-    return (s[0] + dt * (a1 * k1[0]), s[1] + dt * (a1 * k1[1]), s[2] + dt * (a1 * k1[2]),
-            s[3] + dt * (a1 * k1[3]), s[4] + dt * (a1 * k1[4]), s[5] + dt * (a1 * k1[5]),
-            s[6] + dt * (a1 * k1[6]))
+def _weighted(j, weights, stages):
+    """sum_m weights[m] stages[m][j], summed in order (as the tableau's rows are written)."""
+    total = weights[0] * stages[0][j]
+    for m in range(1, len(weights)):
+        total += weights[m] * stages[m][j]
+    return total
 
 
 @inline_kernel
-def _plus2(s, dt, a1, k1, a2, k2):
-    return (s[0] + dt * (a1 * k1[0] + a2 * k2[0]), s[1] + dt * (a1 * k1[1] + a2 * k2[1]),
-            s[2] + dt * (a1 * k1[2] + a2 * k2[2]), s[3] + dt * (a1 * k1[3] + a2 * k2[3]),
-            s[4] + dt * (a1 * k1[4] + a2 * k2[4]), s[5] + dt * (a1 * k1[5] + a2 * k2[5]),
-            s[6] + dt * (a1 * k1[6] + a2 * k2[6]))
+def _combine(s, dt, weights, stages):
+    """s + dt sum_m weights[m] stages[m], component by component of the state."""
+    return (s[0] + dt * _weighted(0, weights, stages), s[1] + dt * _weighted(1, weights, stages),
+            s[2] + dt * _weighted(2, weights, stages), s[3] + dt * _weighted(3, weights, stages),
+            s[4] + dt * _weighted(4, weights, stages), s[5] + dt * _weighted(5, weights, stages),
+            s[6] + dt * _weighted(6, weights, stages))
 
 
 @inline_kernel
-def _term3(j, a1, k1, a2, k2, a3, k3):
-    return a1 * k1[j] + a2 * k2[j] + a3 * k3[j]
-
-
-@inline_kernel
-def _plus3(s, dt, a1, k1, a2, k2, a3, k3):
-    return (s[0] + dt * _term3(0, a1, k1, a2, k2, a3, k3),
-            s[1] + dt * _term3(1, a1, k1, a2, k2, a3, k3),
-            s[2] + dt * _term3(2, a1, k1, a2, k2, a3, k3),
-            s[3] + dt * _term3(3, a1, k1, a2, k2, a3, k3),
-            s[4] + dt * _term3(4, a1, k1, a2, k2, a3, k3),
-            s[5] + dt * _term3(5, a1, k1, a2, k2, a3, k3),
-            s[6] + dt * _term3(6, a1, k1, a2, k2, a3, k3))
-
-
-@inline_kernel
-def _term4(j, a1, k1, a2, k2, a3, k3, a4, k4):
-    return a1 * k1[j] + a2 * k2[j] + a3 * k3[j] + a4 * k4[j]
-
-
-@inline_kernel
-def _plus4(s, dt, a1, k1, a2, k2, a3, k3, a4, k4):
-    return (s[0] + dt * _term4(0, a1, k1, a2, k2, a3, k3, a4, k4),
-            s[1] + dt * _term4(1, a1, k1, a2, k2, a3, k3, a4, k4),
-            s[2] + dt * _term4(2, a1, k1, a2, k2, a3, k3, a4, k4),
-            s[3] + dt * _term4(3, a1, k1, a2, k2, a3, k3, a4, k4),
-            s[4] + dt * _term4(4, a1, k1, a2, k2, a3, k3, a4, k4),
-            s[5] + dt * _term4(5, a1, k1, a2, k2, a3, k3, a4, k4),
-            s[6] + dt * _term4(6, a1, k1, a2, k2, a3, k3, a4, k4))
-
-
-@inline_kernel
-def _term5(j, a1, k1, a2, k2, a3, k3, a4, k4, a5, k5):
-    return a1 * k1[j] + a2 * k2[j] + a3 * k3[j] + a4 * k4[j] + a5 * k5[j]
-
-
-@inline_kernel
-def _plus5(s, dt, a1, k1, a2, k2, a3, k3, a4, k4, a5, k5):
-    return (s[0] + dt * _term5(0, a1, k1, a2, k2, a3, k3, a4, k4, a5, k5),
-            s[1] + dt * _term5(1, a1, k1, a2, k2, a3, k3, a4, k4, a5, k5),
-            s[2] + dt * _term5(2, a1, k1, a2, k2, a3, k3, a4, k4, a5, k5),
-            s[3] + dt * _term5(3, a1, k1, a2, k2, a3, k3, a4, k4, a5, k5),
-            s[4] + dt * _term5(4, a1, k1, a2, k2, a3, k3, a4, k4, a5, k5),
-            s[5] + dt * _term5(5, a1, k1, a2, k2, a3, k3, a4, k4, a5, k5),
-            s[6] + dt * _term5(6, a1, k1, a2, k2, a3, k3, a4, k4, a5, k5))
-
-
-@inline_kernel
-def error_norm(s, new, dt, k1, k3, k4, k5, k6, k7, tolerance):
-    """HNW's RMS norm of the embedded error estimate, in units of the tolerance."""
+def error_norm(s, new, dt, stages, tolerance):
+    """HNW's RMS norm of the embedded error estimate dt sum (b_i - b*_i) k_i, in units of the
+    tolerance; ``stages`` = (k1, k3, k4, k5, k6, k7) (b2 = b*2 = 0)."""
     total = 0.0
     for j in range(STATE_SIZE):
-        e = dt * (E1 * k1[j] + E3 * k3[j] + E4 * k4[j] + E5 * k5[j] + E6 * k6[j] + E7 * k7[j])
+        e = dt * _weighted(j, (E1, E3, E4, E5, E6, E7), stages)
         scale = tolerance * (ERROR_FLOOR[j] + max(abs(s[j]), abs(new[j])))
         total += (e / scale) * (e / scale)
     return math.sqrt(total / STATE_SIZE)
 
 
 @kernel
-def dopri5_step(t, dt, s, k1, thrust_vac, exit_area, mdot, vertical, holding, law, params,
-                gstate, tables, cd_scale, cl_scale, tolerance):
+def dopri5_step(t, dt, s, k1, rhs, tolerance):
     """(y1, k7, err, q): one Dormand-Prince 5(4) step of eq. (1) over dt from state tuple
-    ``s`` at time t, whose first stage k1 = f(t, s) is given; k7 = f(t + dt, y1) is the next
-    step's first stage (FSAL), err the error norm (accept when <= 1) and q the dense output's
-    last term (``dense_state``)."""
-    k2 = derivatives_fast(t + C2 * dt, _plus1(s, dt, A21, k1), thrust_vac, exit_area, mdot,
-                          vertical, holding, law, params, gstate, tables, cd_scale, cl_scale)
-    k3 = derivatives_fast(t + C3 * dt, _plus2(s, dt, A31, k1, A32, k2), thrust_vac, exit_area,
-                          mdot, vertical, holding, law, params, gstate, tables, cd_scale,
-                          cl_scale)
-    k4 = derivatives_fast(t + C4 * dt, _plus3(s, dt, A41, k1, A42, k2, A43, k3), thrust_vac,
-                          exit_area, mdot, vertical, holding, law, params, gstate, tables,
-                          cd_scale, cl_scale)
-    k5 = derivatives_fast(t + C5 * dt, _plus4(s, dt, A51, k1, A52, k2, A53, k3, A54, k4),
-                          thrust_vac, exit_area, mdot, vertical, holding, law, params, gstate,
-                          tables, cd_scale, cl_scale)
-    k6 = derivatives_fast(t + dt, _plus5(s, dt, A61, k1, A62, k2, A63, k3, A64, k4, A65, k5),
-                          thrust_vac, exit_area, mdot, vertical, holding, law, params, gstate,
-                          tables, cd_scale, cl_scale)
-    new = _plus5(s, dt, B1, k1, B3, k3, B4, k4, B5, k5, B6, k6)
-    k7 = derivatives_fast(t + dt, new, thrust_vac, exit_area, mdot, vertical, holding, law,
-                          params, gstate, tables, cd_scale, cl_scale)
+    ``s`` at time t, whose first stage k1 = f(t, s) is given (rhs: the segment's
+    physics.eom.Rhs); k7 = f(t + dt, y1) is the next step's first stage (FSAL), err the error
+    norm at ``tolerance`` (accept when <= 1) and q the dense output's last term
+    (``dense_state``)."""
+    k2 = derivatives(t + C2 * dt, _combine(s, dt, (A21,), (k1,)), rhs)
+    k3 = derivatives(t + C3 * dt, _combine(s, dt, (A31, A32), (k1, k2)), rhs)
+    k4 = derivatives(t + C4 * dt, _combine(s, dt, (A41, A42, A43), (k1, k2, k3)), rhs)
+    k5 = derivatives(t + C5 * dt, _combine(s, dt, (A51, A52, A53, A54), (k1, k2, k3, k4)), rhs)
+    k6 = derivatives(t + dt, _combine(s, dt, (A61, A62, A63, A64, A65), (k1, k2, k3, k4, k5)),
+                     rhs)
+    new = _combine(s, dt, (B1, B3, B4, B5, B6), (k1, k3, k4, k5, k6))
+    k7 = derivatives(t + dt, new, rhs)
     zero = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
-    q = _plus5(zero, dt, D1, k1, D3, k3, D4, k4, D5, k5, D6, k6)
+    q = _combine(zero, dt, (D1, D3, D4, D5, D6), (k1, k3, k4, k5, k6))
     q = (q[0] + dt * D7 * k7[0], q[1] + dt * D7 * k7[1], q[2] + dt * D7 * k7[2],
          q[3] + dt * D7 * k7[3], q[4] + dt * D7 * k7[4], q[5] + dt * D7 * k7[5],
          q[6] + dt * D7 * k7[6])
-    return new, k7, error_norm(s, new, dt, k1, k3, k4, k5, k6, k7, tolerance), q
+    return new, k7, error_norm(s, new, dt, (k1, k3, k4, k5, k6, k7), tolerance), q
 
 
 @inline_kernel

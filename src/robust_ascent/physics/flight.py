@@ -1,42 +1,101 @@
-"""What both steppers of eq. (1) share: the input and output bundles, the status codes, the
-state check, history rows and the guidance cycle.
+"""The flight of eq. (1): one driver that walks segments, guidance cycles and events, and a
+stepper chosen by ``Numerics.method`` (fixed-step RK4 or adaptive Dormand-Prince 5(4)).
 
-The fixed-step RK4 flight loop lives in physics.integrator, the adaptive Dormand-Prince one
-in physics.adaptive; ``integrator.fly_batch`` runs either over a batch. Inputs and outputs
-travel in the namedtuple bundles below (module level, so numba's on-disk cache keeps
-working).
+Each trajectory's flight is split beforehand (robust_ascent.plan) into segments between
+events: end of the vertical rise t0, t1, tf, ignitions, burnouts, separations and the end of
+flight. Within a segment the burning engines are fixed, so the right-hand side is smooth; its
+constants are bundled once per segment (``segment_rhs``). Steps end exactly on every segment
+end and, for a closed-loop law, on every guidance cycle, where the guidance re-solves
+(physics.peg). At a segment's end the separated elements' mass is dropped. State events (the
+heading-hold release, and a cut-off at a target speed or energy: physics.events) are located
+inside the step by one root finder; a cut-off ends the flight with the propellant left
+aboard, and a flight whose cut-off is armed but never met ends at the last burnout with
+status 'depleted'.
+
+The steppers, as scipy's ``solve_ivp`` splits its solvers from the driver:
+- RK4 (physics.rk4): each span between boundaries in equal steps no longer than ``step_s``
+  (physics.step_control.step_count);
+- Dormand-Prince (physics.dopri5): the step follows the error estimate under per-trajectory
+  step control (physics.step_control, at most ``max_step_s``), shortened to land on the next
+  boundary; the last stage of an accepted step is the next step's first (FSAL) unless the
+  right-hand side changed in between (a new segment, a guidance cycle, the hold release). A
+  step that a guidance cycle, not the tolerance, ends and that is no longer than
+  ``cycle_rk4_max_s`` is one RK4 step; the history gets rows between steps from the dense
+  output.
+
+Inputs and outputs travel in the namedtuple bundles below (module level, so that numba's
+on-disk cache keeps working); ``fly_batch`` fills ``Outputs``.
 """
 
 import math
 from collections import namedtuple
+from enum import IntEnum
 
 import numpy as np
+from numba import prange
 
 from robust_ascent.physics import peg
-from robust_ascent.physics.eom import MASS, STATE_SIZE, sensed_acceleration_mps2
-from robust_ascent.physics.guidance import pitch_angle_rad
-from robust_ascent.physics.jit import inline_kernel
+from robust_ascent.physics.dopri5 import EVALUATIONS_PER_STEP as DOPRI5_EVALUATIONS
+from robust_ascent.physics.dopri5 import dense_state, dopri5_step
+from robust_ascent.physics.eom import Rhs, derivatives, sensed_acceleration_mps2
+from robust_ascent.physics.events import Event, Step, condition, locate
+from robust_ascent.physics.guidance import pitch_angle_rad, runs_guidance_cycle
+from robust_ascent.physics.jit import inline_kernel, kernel, parallel_kernel
+from robust_ascent.physics.rk4 import EVALUATIONS_PER_STEP as RK4_EVALUATIONS
+from robust_ascent.physics.rk4 import rk4_step
+from robust_ascent.physics.state import (
+    ALTITUDE,
+    FLIGHT_PATH_ANGLE,
+    MASS,
+    SPEED,
+    STATE_SIZE,
+    planet_of,
+)
+from robust_ascent.physics.step_control import (
+    INITIAL_STEP_S,
+    MIN_STEP_S,
+    accepted_factor,
+    before,
+    fit_step,
+    rejected_factor,
+    step_count,
+)
 
-STATUS_OK = 0
-STATUS_CRASHED = 1  # altitude below zero
-STATUS_STALLED = 2  # speed fell below MIN_SPEED_MPS after the vertical rise (eq. 1 divides by V)
-STATUS_DIVERGED = 3  # a non-finite state
-STATUS_DEPLETED = 4  # the propellant ran out before the armed cut-off condition was met
-STATUS_NAMES = ("ok", "crashed", "stalled", "diverged", "depleted")
 
+class Status(IntEnum):
+    """How a flight ended (``Outputs.status``); STATUS_MESSAGES says it in words."""
+
+    OK = 0
+    CRASHED = 1
+    STALLED = 2
+    DIVERGED = 3
+    DEPLETED = 4
+
+
+STATUS_NAMES = tuple(status.name.lower() for status in Status)
+STATUS_MESSAGES = {
+    Status.OK: "flew to its end of flight: its cut-off, or tf",
+    Status.CRASHED: "altitude fell below zero",
+    Status.STALLED: "speed fell below MIN_SPEED_MPS after the vertical rise (eq. 1 divides "
+                    "by V)",
+    Status.DIVERGED: "a state became non-finite, or the mass not positive",
+    Status.DEPLETED: "the propellant ran out before the armed cut-off condition was met",
+}
 MIN_SPEED_MPS = 1.0
+
+# The methods of Numerics.method
+RK4 = 0
+DOPRI5 = 1
+
 HISTORY_COLUMNS = ("time_s", "longitude_rad", "latitude_rad", "altitude_m", "speed_mps",
                    "flight_path_angle_rad", "heading_rad", "mass_kg", "pitch_rad")
+PITCH_COLUMN = 8
 
 # Columns of Trajectories.cutoff
-CUTOFF_KIND = 0  # events.NONE, SPEED_INERTIAL, SPEED_RELATIVE or ENERGY
+CUTOFF_KIND = 0  # an Event
 CUTOFF_VALUE = 1
 CUTOFF_ARMED_AT = 2  # time from which the condition is watched, s
 CUTOFF_SIZE = 3
-
-# Stepping methods (Stepping.method)
-RK4 = 0
-DOPRI5 = 1
 
 Trajectories = namedtuple("Trajectories",
                           ["initial", "law", "params", "aero_scale", "cutoff"])
@@ -52,19 +111,22 @@ NominalBurns = namedtuple("NominalBurns", ["end", "exhaust_speed", "tau_start"])
 """(N, K) the nominal vehicle's segments as guidance knows them: end time, exhaust velocity
 T_vac / mdot (0 without thrust) and m / mdot at the segment's start, s."""
 
-Stepping = namedtuple("Stepping", ["method", "step_s", "tolerance", "max_step_s"])
+Numerics = namedtuple("Numerics", ["method", "step_s", "tolerance", "max_step_s",
+                                   "cycle_rk4_max_s", "hold_gamma_rad"])
 """How eq. (1) is stepped: ``method`` (RK4 or DOPRI5); ``step_s`` the RK4 step, s (for DOPRI5
-the history's row spacing and the longest step on a guidance cycle flown with RK4);
-``tolerance`` the adaptive method's relative error per step and ``max_step_s`` its longest
-step, s (physics.adaptive)."""
+the history's row spacing); ``tolerance`` the adaptive method's relative error per step and
+``max_step_s`` its longest step, s; ``cycle_rk4_max_s`` the longest step between guidance
+cycles that DOPRI5 flies as one RK4 step (0: never); ``hold_gamma_rad`` the heading hold's
+angle (physics.eom)."""
 
 Outputs = namedtuple("Outputs",
                      ["final", "final_time", "status", "gstate", "history", "history_count",
                       "evaluations", "steps"])
-"""``final`` (N, 7), ``final_time`` (N,), ``status`` (N,) STATUS_*, ``gstate`` (N, GS_SIZE)
+"""``final`` (N, 7), ``final_time`` (N,), ``status`` (N,) Status, ``gstate`` (N, GS_SIZE)
 the guidance state at the end, ``history`` (N, rows, 9) of HISTORY_COLUMNS with
-``history_count`` (N,) rows each when recording; ``evaluations`` (N,) right-hand-side
-evaluations (eom.derivatives) and ``steps`` (N,) steps taken, rejected ones included."""
+``history_count`` (N,) rows each (counted whether recorded or not); ``evaluations`` (N,)
+right-hand-side evaluations (physics.eom.derivatives) and ``steps`` (N,) steps taken,
+rejected ones included."""
 
 
 def empty_outputs(n: int, history_rows: int) -> Outputs:
@@ -83,35 +145,210 @@ def empty_outputs(n: int, history_rows: int) -> Outputs:
 
 @inline_kernel
 def check_state(s, vertical):
-    """STATUS_OK, or why the flight stops at state ``s`` (STATUS_*)."""
+    """Status.OK, or why the flight stops at state ``s``."""
     for j in range(STATE_SIZE):
         if not math.isfinite(s[j]):
-            return STATUS_DIVERGED
+            return Status.DIVERGED
     if s[MASS] <= 0.0:
-        return STATUS_DIVERGED
-    if s[2] < 0.0:
-        return STATUS_CRASHED
-    if not vertical and s[3] < MIN_SPEED_MPS:
-        return STATUS_STALLED
-    return STATUS_OK
+        return Status.DIVERGED
+    if s[ALTITUDE] < 0.0:
+        return Status.CRASHED
+    if not vertical and s[SPEED] < MIN_SPEED_MPS:
+        return Status.STALLED
+    return Status.OK
 
 
 @inline_kernel
-def record_row(history, i, n, t, s, theta):
-    """Row n of trajectory i's history: time, state and pitch."""
-    history[i, n, 0] = t
+def _row(record, history, i, n, t, s, rhs):
+    """Row n of trajectory i's history (time, state, pitch), written when recording and there
+    is room; returns n + 1 (rows are counted either way)."""
+    if record and n < history.shape[1]:
+        history[i, n, 0] = t
+        for j in range(STATE_SIZE):
+            history[i, n, j + 1] = s[j]
+        history[i, n, PITCH_COLUMN] = pitch_angle_rad(rhs.law, rhs.params, rhs.gstate, t)
+    return n + 1
+
+
+@inline_kernel
+def segment_rhs(i, k, traj, segs, tables, gstate, holding):
+    """The right-hand side's constants (physics.eom.Rhs) of trajectory i in segment k."""
+    return Rhs(segs.thrust_vac[i, k], segs.exit_area[i, k], segs.mdot[i, k],
+               segs.vertical[i, k], holding, traj.law[i], traj.params[i], gstate, tables,
+               traj.aero_scale[i, 0], traj.aero_scale[i, 1])
+
+
+@inline_kernel
+def released(rhs):
+    """``rhs`` with the heading hold released."""
+    return Rhs(rhs.thrust_vac_n, rhs.exit_area_m2, rhs.mass_flow_kgps, rhs.vertical, False,
+               rhs.law, rhs.params, rhs.gstate, rhs.tables, rhs.cd_scale, rhs.cl_scale)
+
+
+@kernel
+def fly_one(i, traj, segs, burns, tables, numerics, record, out):
+    """Fly trajectory i with ``numerics`` (a Numerics bundle); results into ``out``."""
+    initial = traj.initial
+    s = (initial[i, 0], initial[i, 1], initial[i, 2], initial[i, 3], initial[i, 4],
+         initial[i, 5], initial[i, 6])
+    law = traj.law[i]
+    gs = out.gstate[i]
+    gs[:] = 0.0
+    guided_law = runs_guidance_cycle(law)
+    guide = peg.Guide(burns.end[i], burns.exhaust_speed[i], burns.tau_start[i],
+                      np.empty((4, peg.MAX_PHASES) if guided_law else (4, 1)))
+    if guided_law:
+        gs[peg.GS_NEXT] = traj.params[i, peg.CL_HANDOVER]
+    cut_kind = int(traj.cutoff[i, CUTOFF_KIND])
+    cut_value = traj.cutoff[i, CUTOFF_VALUE]
+    cut_armed_at = traj.cutoff[i, CUTOFF_ARMED_AT]
+    adaptive = numerics.method == DOPRI5
+    tolerance = numerics.tolerance
+    planet = planet_of(tables.env)
+    history = out.history
+    hold = numerics.hold_gamma_rad
+    g0 = math.nan  # the cut-off condition at the current state, when known
+    t = 0.0
+    holding = hold == hold  # True, typed as a plain bool: a literal would compile twice
+    cut = False
+    code = Status.OK
+    n_rec = 0
+    evaluations = 0
+    steps = 0
+    h = min(INITIAL_STEP_S, numerics.max_step_s)  # the step the controller proposes
+    after_reject = False
+    k1 = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    k7 = k1
+    q = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    rhs = segment_rhs(i, 0, traj, segs, tables, gs, holding)
+    n_rec = _row(record, history, i, n_rec, t, s, rhs)
+    for k in range(segs.end.shape[1]):
+        tb = segs.end[i, k]
+        rhs = segment_rhs(i, k, traj, segs, tables, gs, holding)
+        vert = rhs.vertical
+        fresh = False  # k1 is f(t, s) of this segment's right-hand side
+        while before(t, tb):
+            te = tb
+            guided = False
+            if guided_law and not vert:
+                if not before(t, gs[peg.GS_NEXT]):
+                    accel = sensed_acceleration_mps2(t, s, rhs)
+                    peg.update(t, s, traj.params[i], gs, accel, guide, planet)
+                    if record and 0 < n_rec <= history.shape[1]:
+                        # the row at t shows the pitch as flown from t on
+                        history[i, n_rec - 1, PITCH_COLUMN] = pitch_angle_rad(
+                            law, rhs.params, gs, t)
+                    fresh = False
+                te = min(tb, gs[peg.GS_NEXT])
+                guided = gs[peg.GS_ACTIVE] != 0.0
+            armed = cut_kind != Event.NONE and not vert and not before(t, cut_armed_at)
+            if armed:
+                if not math.isfinite(g0):  # the last step's end value serves as the next start
+                    g0 = condition(cut_kind, cut_value, s, planet)
+                if g0 <= 0.0:
+                    cut = True  # met already when armed
+                    break
+            elif cut_kind != Event.NONE and not vert:
+                te = min(te, cut_armed_at)
+            if adaptive:
+                dt = fit_step(h, te - t)
+                classical = guided and dt == te - t and dt <= numerics.cycle_rk4_max_s
+            else:
+                dt = (te - t) / step_count(te - t, numerics.step_s)
+                classical = True
+            if classical:
+                new = rk4_step(t, dt, s, rhs)
+                evaluations += RK4_EVALUATIONS
+                fresh = False
+            else:
+                if not fresh:
+                    k1 = derivatives(t, s, rhs)
+                    evaluations += 1
+                new, k7, err, q = dopri5_step(t, dt, s, k1, rhs, tolerance)
+                evaluations += DOPRI5_EVALUATIONS
+                if not err <= 1.0 and dt > MIN_STEP_S:
+                    steps += 1
+                    h = max(dt * rejected_factor(err), MIN_STEP_S)
+                    after_reject = True
+                    fresh = True
+                    continue
+                factor = accepted_factor(err, after_reject)
+                proposed = dt * factor
+                if dt < h and factor >= 1.0:
+                    proposed = h  # shortened to a boundary: the proposal stands
+                h = max(min(proposed, numerics.max_step_s), MIN_STEP_S)
+                after_reject = False
+                fresh = True
+            steps += 1
+            g1 = math.nan
+            kind = Event.NONE
+            value = 0.0
+            g_start = 0.0
+            g_end = 0.0
+            if holding and not vert and new[FLIGHT_PATH_ANGLE] < hold:
+                kind = Event.HOLD_RELEASE
+                value = hold
+                g_start = s[FLIGHT_PATH_ANGLE] - hold
+                g_end = new[FLIGHT_PATH_ANGLE] - hold
+            elif armed:
+                g1 = condition(cut_kind, cut_value, new, planet)
+                if g1 <= 0.0:
+                    kind = cut_kind
+                    value = cut_value
+                    g_start = g0
+                    g_end = g1
+            k_end = k7
+            if kind != Event.NONE:
+                step = Step(t, dt, s, k1, new, k7, q, classical)
+                dt, new, k_end, q, used = locate(kind, value, g_start, g_end, step, rhs,
+                                                 tolerance, planet)
+                evaluations += used
+                if kind == Event.HOLD_RELEASE:
+                    holding = False
+                    rhs = released(rhs)
+                    fresh = False
+                else:
+                    cut = True
+            if not classical:  # rows inside the step, by its dense output
+                rows = step_count(dt, numerics.step_s)
+                if not record:
+                    n_rec += rows - 1
+                for j in range(1, rows if record else 1):
+                    theta = j / rows
+                    n_rec = _row(record, history, i, n_rec, t + theta * dt,
+                                 dense_state(theta, s, new, k1, k_end, dt, q), rhs)
+            if fresh:
+                k1 = k7  # first same as last: the next step's first stage
+            s = new
+            g0 = g1  # NaN unless the step ended with the condition evaluated on its state
+            t = t + dt if before(t + dt, te) or cut else te
+            n_rec = _row(record, history, i, n_rec, t, s, rhs)
+            code = check_state(s, vert)
+            if code != Status.OK or cut:
+                break
+        if code != Status.OK or cut:
+            break
+        drop = segs.mass_drop[i, k]
+        if drop != 0.0:
+            s = (s[0], s[1], s[2], s[3], s[4], s[5], s[MASS] - drop)
+            n_rec = _row(record, history, i, n_rec, t, s, rhs)
+    if code == Status.OK and cut_kind != Event.NONE and not cut:
+        code = Status.DEPLETED
     for j in range(STATE_SIZE):
-        history[i, n, j + 1] = s[j]
-    history[i, n, 8] = theta
+        out.final[i, j] = s[j]
+    out.final_time[i] = t
+    out.status[i] = code
+    out.history_count[i] = n_rec
+    out.evaluations[i] = evaluations
+    out.steps[i] = steps
 
 
-@inline_kernel
-def guidance_cycle(i, t, s, tv, ae, law, p, gs, tables, cd_scale, cl_scale, burns, mu, radius,
-                   omega, work, record, history, n_rec):
-    """Run the closed-loop guidance (peg.update) at its cycle time t; the history row at t
-    then shows the pitch as flown from t on."""
-    accel = sensed_acceleration_mps2(t, s, tv, ae, law, p, gs, tables, cd_scale, cl_scale)
-    peg.update(t, s, p, gs, accel, burns.end[i], burns.exhaust_speed[i], burns.tau_start[i], mu,
-               radius, omega, work)
-    if record and n_rec > 0:
-        history[i, n_rec - 1, 8] = pitch_angle_rad(law, p, gs, t)  # as flown
+@parallel_kernel
+def fly_batch(traj, segs, burns, tables, numerics, record, out):
+    """Fly N trajectories in parallel; results are written into the ``out`` bundle. Threads
+    take trajectories in small chunks (``simulate.run_kernel`` sets numba's chunk size), so
+    flights of different lengths balance."""
+    for i in prange(traj.initial.shape[0]):
+        # the index as int64: numba types a prange index as uint64 in the parallel loop and
+        # int64 outside it, which would compile the flight twice
+        fly_one(np.int64(i), traj, segs, burns, tables, numerics, record, out)

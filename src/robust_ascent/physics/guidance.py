@@ -3,7 +3,7 @@
 A law is an integer code, a row of parameters and, for closed-loop laws, a row of guidance
 state that the integrator updates on the guidance cycle (physics/peg.py). The integrator calls
 one dispatch function, ``pitch_angle_rad``, and never changes when a law is added: add a code,
-a branch here and a law class in robust_ascent.guidance.
+a branch here and a law class in robust_ascent.guidance (docs/extending.md).
 
 Parameter rows (seconds and radians):
 - PAPER_PITCH, eq. (2): [t0, t1, tf, theta1].
@@ -79,6 +79,12 @@ def closed_loop_pitch_rad(t_s: float, params: np.ndarray, gstate: np.ndarray) ->
                                  params[peg.CL_THETA1])
         return params[peg.CL_THETA1]  # held between t1 and the handover
     return peg.commanded_pitch_rad(t_s, gstate)
+
+
+@inline_kernel
+def runs_guidance_cycle(law: int) -> bool:
+    """True for a law whose command is re-solved on a guidance cycle (physics.peg.update)."""
+    return law == CLOSED_LOOP
 
 
 @inline_kernel

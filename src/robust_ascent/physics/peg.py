@@ -29,9 +29,11 @@ integrator's cut-off event), as the Shuttle did in its last seconds.
 """
 
 import math
+from collections import namedtuple
 
 import numpy as np
 
+from robust_ascent.physics import state
 from robust_ascent.physics.jit import inline_kernel, kernel
 
 # Parameter row of the CLOSED_LOOP law (seconds, radians, metres, m/s).
@@ -62,6 +64,14 @@ FIRST_ITERATIONS = 30
 CYCLE_ITERATIONS = 6
 TGO_TOLERANCE_S = 1e-3
 MAX_PHASES = 16
+Guide = namedtuple("Guide", ["end_s", "exhaust_mps", "tau_start_s", "work"])
+"""What guidance knows of one trajectory's vehicle, and its work space: the nominal segments'
+end times, exhaust velocities T_vac / mdot (0 without thrust) and m / mdot at each segment's
+start (s), and a (4, MAX_PHASES) array for the burns it models (``scratch()``)."""
+Nav = namedtuple("Nav", ["r", "vr", "vh", "h"])
+"""Radius, inertial radial and horizontal speed and angular momentum r v_h (SI): now, or the
+target's."""
+
 # 4-point Gauss-Legendre nodes and weights on [-1, 1] (exact to degree 7)
 _GL_X = np.array([-0.8611363115940526, -0.3399810435848563, 0.3399810435848563,
                   0.8611363115940526])
@@ -77,13 +87,21 @@ def commanded_pitch_rad(t_s: float, gstate: np.ndarray) -> float:
 
 
 @kernel
-def _phases(t_s, tgo_s, accel_now, end_s, exhaust_mps, tau_start_s, start, duration, ve, tau):
+def _phases(t_s, tgo_s, accel_now, guide):
     """The burns from now to T: start offset, duration, exhaust velocity, tau at their start.
 
     The current burn's tau comes from the sensed acceleration; later burns' from the nominal
     mass at their ignition. The last burn stretches to T if T lies past its nominal end.
-    Returns the number of burns filled.
+    Filled into ``guide.work`` (rows: start offset, duration, v_e, tau); returns their
+    number.
     """
+    end_s = guide.end_s
+    exhaust_mps = guide.exhaust_mps
+    tau_start_s = guide.tau_start_s
+    start = guide.work[0]
+    duration = guide.work[1]
+    ve = guide.work[2]
+    tau = guide.work[3]
     last = -1
     for j in range(end_s.shape[0]):
         if exhaust_mps[j] > 0.0:
@@ -124,8 +142,16 @@ def _phases(t_s, tgo_s, accel_now, end_s, exhaust_mps, tau_start_s, start, durat
 
 
 @kernel
-def _solve(tgo, n, start, duration, ve, tau, r, vr, r_t, vr_t, mu, vh, vh_t, h, h_t, accel_now):
-    """A, B for time-to-go T, and the angular-momentum residual and its T-derivative."""
+def _solve(tgo, n, work, now, aim, mu, accel_now):
+    """A, B for time-to-go T, and the angular-momentum residual and its T-derivative, over the
+    n burns in ``work`` (``_phases``) from the navigated state ``now`` to the target ``aim``
+    (Nav bundles)."""
+    start = work[0]
+    duration = work[1]
+    ve = work[2]
+    tau = work[3]
+    r, vr, vh, h = now
+    r_t, vr_t, vh_t, h_t = aim
     v0 = 0.0
     v1 = 0.0
     p0 = 0.0
@@ -179,14 +205,13 @@ def scratch() -> np.ndarray:
 
 
 @kernel
-def update(t_s, state, params, gstate, accel_now, end_s, exhaust_mps, tau_start_s, env_mu,
-           earth_radius_m, omega_radps, work):
+def update(t_s, s, params, gstate, accel_now, guide, planet):
     """One guidance cycle at time t: re-solve A, B and T from the navigated state.
 
-    ``state`` is the kernel state tuple (lon, lat, h, V, gamma, psi, m), Earth-relative;
-    guidance works with the inertial radial and horizontal speeds. ``accel_now`` is the sensed
-    acceleration, m/s^2; ``work`` a (4, MAX_PHASES) scratch array (``scratch()``), allocated
-    once per trajectory. Leaves the command unchanged when the solution is not finite.
+    ``s`` is the kernel state tuple (physics.state), Earth-relative; guidance works with the
+    inertial radial and horizontal speeds. ``accel_now`` is the sensed acceleration, m/s^2;
+    ``guide`` the trajectory's Guide bundle, ``planet`` physics.state.Planet. Leaves the
+    command unchanged when the solution is not finite.
     """
     gstate[GS_NEXT] = t_s + params[CL_CYCLE]
     if gstate[GS_ACTIVE] != 0.0:
@@ -194,11 +219,12 @@ def update(t_s, state, params, gstate, accel_now, end_s, exhaust_mps, tau_start_
         if gstate[GS_FROZEN] != 0.0 or predicted < params[CL_FREEZE]:
             gstate[GS_FROZEN] = 1.0
             return
-    lat = state[1]
-    r = earth_radius_m + state[2]
-    v = state[3]
-    gamma = state[4]
-    psi = state[5]
+    lat = s[state.LATITUDE]
+    r = planet.radius_m + s[state.ALTITUDE]
+    v = s[state.SPEED]
+    gamma = s[state.FLIGHT_PATH_ANGLE]
+    psi = s[state.HEADING]
+    omega_radps = planet.rotation_rate_radps
     vr = v * math.sin(gamma)
     east = v * math.cos(gamma) * math.cos(psi) + omega_radps * r * math.cos(lat)
     north = v * math.cos(gamma) * math.sin(psi)
@@ -208,10 +234,10 @@ def update(t_s, state, params, gstate, accel_now, end_s, exhaust_mps, tau_start_
     vh_t = params[CL_TARGET_HORIZONTAL_SPEED]
     h = r * vh
     h_t = r_t * vh_t
-    start = work[0]
-    duration = work[1]
-    ve = work[2]
-    tau = work[3]
+    now = Nav(r, vr, vh, h)
+    aim = Nav(r_t, vr_t, vh_t, h_t)
+    end_s = guide.end_s
+    exhaust_mps = guide.exhaust_mps
     if gstate[GS_ACTIVE] != 0.0:
         tgo = gstate[GS_TGO] - (t_s - gstate[GS_T_CYCLE])
         iterations = CYCLE_ITERATIONS
@@ -230,12 +256,11 @@ def update(t_s, state, params, gstate, accel_now, end_s, exhaust_mps, tau_start_
     frdot = np.nan
     used = 0
     for _ in range(iterations):
-        n = _phases(t_s, tgo, accel_now, end_s, exhaust_mps, tau_start_s, start, duration, ve,
-                    tau)
+        n = _phases(t_s, tgo, accel_now, guide)
         if n == 0 or not tgo > 0.0:
             return
-        fr0, frdot, residual, slope = _solve(tgo, n, start, duration, ve, tau, r, vr, r_t,
-                                             vr_t, env_mu, vh, vh_t, h, h_t, accel_now)
+        fr0, frdot, residual, slope = _solve(tgo, n, guide.work, now, aim, planet.mu_m3ps2,
+                                             accel_now)
         step = residual / slope
         new = min(max(tgo - step, 0.5 * tgo), 1.5 * tgo + 1.0)
         used += 1

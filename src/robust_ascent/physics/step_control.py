@@ -1,4 +1,11 @@
-"""Step-size control of the adaptive stepper: the next step from this step's error norm.
+"""How a flight is cut into steps: the fixed-step rule and the adaptive step-size control.
+
+Fixed steps (RK4): a span of length L between two boundaries (events, guidance cycles) is
+flown in n = ceil(L / step - 1e-6) equal steps (at least one), so that steps end exactly on
+every boundary and are never longer than the step. The kernel and the history sizing
+(``step_counts``) use the same rule.
+
+Adaptive steps (Dormand-Prince): the next step from this step's error norm.
 
 The standard controller of Hairer, Norsett and Wanner (*Solving Ordinary Differential
 Equations I*, 2nd ed., 1993, sec. II.4, eq. 4.13): h_new = h min(FAC_MAX, max(FAC_MIN,
@@ -14,7 +21,12 @@ it halves what is left, so that no sliver of a step remains.
 
 import math
 
+import numpy as np
+
 from robust_ascent.physics.jit import inline_kernel
+
+BOUNDARY_EPS = 1e-9
+"""Two times closer than BOUNDARY_EPS (1 + t) are the same boundary."""
 
 SAFETY = 0.9
 FAC_MIN = 0.2
@@ -50,3 +62,22 @@ def rejected_factor(err: float) -> float:
     if not math.isfinite(err):
         return FAC_MIN
     return max(FAC_MIN, SAFETY * err ** -EXPONENT)
+
+
+@inline_kernel
+def step_count(span_s: float, step_s: float) -> int:
+    """Number of equal RK4 steps that fly a span of ``span_s`` seconds."""
+    return max(math.ceil(span_s / step_s - 1e-6), 1)
+
+
+@inline_kernel
+def before(t_s: float, boundary_s: float) -> bool:
+    """True while t has not reached the boundary (within BOUNDARY_EPS)."""
+    return boundary_s - t_s > BOUNDARY_EPS * (1.0 + boundary_s)
+
+
+def step_counts(spans_s: np.ndarray, step_s: float) -> np.ndarray:
+    """``step_count`` over an array of spans (zero-length spans take no step)."""
+    spans = np.asarray(spans_s, dtype=float)
+    counts = np.maximum(np.ceil(spans / step_s - 1e-6), 1.0)
+    return np.where(spans > 0.0, counts, 0.0).astype(np.int64)

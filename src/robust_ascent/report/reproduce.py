@@ -284,9 +284,9 @@ def _spread_reason(rep: Reproduction, lead: str = "The spread itself") -> str:
 
 
 def _last_engine_stop(config: Config, t1: float) -> float:
-    from robust_ascent.plan import last_engine_stop_s
+    from robust_ascent.staging import nominal_last_stop_s
 
-    return float(last_engine_stop_s(config, np.array([t1]))[0])
+    return float(nominal_last_stop_s(config.vehicle.elements, np.array([t1]))[0])
 
 
 def _paper_mass_reason(rep: Reproduction) -> str:

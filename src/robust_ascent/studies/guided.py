@@ -14,8 +14,8 @@ from dataclasses import dataclass
 from functools import partial
 from typing import Any
 
+from robust_ascent.config import with_law
 from robust_ascent.config.models import Config
-from robust_ascent.guidance import with_law
 from robust_ascent.optimize import Study, optimize
 from robust_ascent.optimize.run import OptimizationResult
 from robust_ascent.optimize.study import Robust

@@ -19,9 +19,10 @@ from robust_ascent.errors import ConfigError
 from robust_ascent.executors import make_executor
 from robust_ascent.guidance import GuidanceLaw, law_of
 from robust_ascent.jsonable import strict_json
-from robust_ascent.physics.integrator import STATUS_OK
-from robust_ascent.plan import compile_plan, propellant_left_kg
-from robust_ascent.simulate import SimulationResult, run_kernel, simulate, terminal_result
+from robust_ascent.physics.flight import Status
+from robust_ascent.physics.state import ALTITUDE, MASS
+from robust_ascent.plan import compile_plan, run_kernel
+from robust_ascent.simulate import SimulationResult, simulate, terminal_result
 from robust_ascent.studies.reliability import (
     DEFAULT_CONFIDENCE,
     DEFAULT_PROBABILITY,
@@ -69,8 +70,9 @@ class MonteCarloResult:
 
 def fly_samples(config: Config, design: tuple[float, ...], factors: np.ndarray,
                 aero_table: AeroTable, *, threads: int | None = None,
-                ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Fly one chunk of samples: (final states (n, 7), final times, status codes).
+                ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Fly one chunk of samples: (final states (n, 7), final times, status codes, propellant
+    left aboard).
 
     A top-level function so that worker processes and Dask workers can run it. It receives the
     chunk's factors and the aerodynamic table itself, so a remote worker needs no files.
@@ -80,7 +82,8 @@ def fly_samples(config: Config, design: tuple[float, ...], factors: np.ndarray,
     plan = compile_plan(config, designs, elements=inputs.elements, aero_scale=inputs.aero_scale,
                         aero_table=aero_table)
     out = run_kernel(plan, threads=threads)
-    return out.final, out.final_time, out.status
+    return (out.final, out.final_time, out.status,
+            plan.propellant_left_kg(out.final_time, out.final[:, MASS]))
 
 
 def stop_checkpoints(samples: int) -> list[int]:
@@ -145,20 +148,22 @@ def run_montecarlo(
     finals: list[np.ndarray] = []
     times: list[np.ndarray] = []
     codes: list[np.ndarray] = []
+    lefts: list[np.ndarray] = []
     stop_at: int | None = None
     done = 0
     with make_executor(executor, workers, scheduler) as pool:
-        for final, final_time, status in pool.map_ordered(fly_samples, chunks()):
+        for final, final_time, status, left in pool.map_ordered(fly_samples, chunks()):
             finals.append(final)
             times.append(final_time)
             codes.append(status)
+            lefts.append(left)
             done += len(status)
             if progress is not None:
                 progress(done, samples)
             while checkpoints and checkpoints[0] <= done and stop_ci_width_m is not None:
                 point = checkpoints.popleft()
-                h = np.concatenate(finals)[:point, 2]
-                ok = np.concatenate(codes)[:point] == STATUS_OK
+                h = np.concatenate(finals)[:point, ALTITUDE]
+                ok = np.concatenate(codes)[:point] == Status.OK
                 low, high = std_confidence_interval(h[ok])
                 if high - low < stop_ci_width_m:
                     stop_at = point
@@ -173,8 +178,7 @@ def run_montecarlo(
                              np.concatenate(codes)[:n], config, law=law)
     factors = lhs if lhs is not None else sample_factors(config, sampler, seed, 0, n)
     inputs = dispersed_inputs(config, factors[:n])
-    left = propellant_left_kg(config, law, designs, inputs.elements, result.time_s,
-                              result.mass_kg)
+    left = np.concatenate(lefts)[:n]
     mc = MonteCarloResult(
         design=design,
         samples=n, sampler=sampler, seed=seed, executor=name, workers=used_workers,

@@ -17,10 +17,11 @@ import tomli_w
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from robust_ascent import __version__
+from robust_ascent.config import with_law
 from robust_ascent.config.io import describe_validation_error, printable, read_toml
 from robust_ascent.config.models import Config
 from robust_ascent.errors import ConfigError, RobustAscentError
-from robust_ascent.guidance import law_of, with_law
+from robust_ascent.guidance import law_of
 from robust_ascent.optimize import Study, optimize
 from robust_ascent.optimize.run import OptimizationResult
 from robust_ascent.optimize.study import Algorithm, Robust

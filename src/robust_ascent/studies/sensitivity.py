@@ -27,10 +27,9 @@ from robust_ascent.errors import ConfigError
 from robust_ascent.executors import make_executor
 from robust_ascent.guidance import law_of
 from robust_ascent.jsonable import strict_json
-from robust_ascent.physics import events
-from robust_ascent.physics.integrator import CUTOFF_KIND, STATUS_DEPLETED, STATUS_OK
-from robust_ascent.plan import propellant_left_kg
-from robust_ascent.simulate import terminal_result
+from robust_ascent.physics.flight import Status
+from robust_ascent.simulate import simulate, terminal_result
+from robust_ascent.studies.montecarlo import fly_samples
 from robust_ascent.uncertainty import dimensions, dispersed_inputs, factors_from_uniform
 
 MAX_BASE_SAMPLES = 1 << 20
@@ -121,8 +120,6 @@ def run_sensitivity(
     replaced by the mean of the others (their count is ``failed``), so that the estimators
     see a complete sample.
     """
-    from robust_ascent.studies.montecarlo import fly_samples
-
     if not 2 <= samples <= MAX_BASE_SAMPLES:
         raise ConfigError(f"--samples {samples}: must be within 2-{MAX_BASE_SAMPLES:,}")
     if samples & (samples - 1):
@@ -133,8 +130,8 @@ def run_sensitivity(
     if chunk_size < 1:
         raise ConfigError(f"--chunk {chunk_size}: must be at least 1")
     law = law_of(config)
-    row = law.as_designs(law.basic_design(config) if design is None else design)
-    law.validate(row, config)
+    answer = law.flight(law.basic_design(config) if design is None else design, config)
+    row = answer.designs
     dims = dimensions(config)
     if not dims:
         raise ConfigError("the configuration has no uncertain parameters")
@@ -149,30 +146,29 @@ def run_sensitivity(
             yield (config, design_tuple, factors[a:a + chunk_size], aero_table)
 
     begin = time.perf_counter()
-    finals, times, codes = [], [], []
+    finals, times, codes, lefts = [], [], [], []
     with make_executor(executor, workers, scheduler) as pool:
-        for final, final_time, status in pool.map_ordered(fly_samples, chunks()):
+        for final, final_time, status, left in pool.map_ordered(fly_samples, chunks()):
             finals.append(final)
             times.append(final_time)
             codes.append(status)
+            lefts.append(left)
             if progress is not None:
                 progress(sum(len(c) for c in codes), total)
     designs = np.repeat(row, total, axis=0)
     result = terminal_result(designs, np.concatenate(finals), np.concatenate(times),
                              np.concatenate(codes), config, law=law)
-    inputs = dispersed_inputs(config, factors)
-    left = propellant_left_kg(config, law, designs, inputs.elements, result.time_s,
-                              result.mass_kg)
+    left = np.concatenate(lefts)
     target = config.target
     frame = target.velocity_frame
-    flown = (result.status_code == STATUS_OK) | (result.status_code == STATUS_DEPLETED)
+    flown = (result.status_code == Status.OK) | (result.status_code == Status.DEPLETED)
     outputs = {
         "altitude_m": result.altitude_m,
         "speed_mps": result.speed_in(frame),
         "flight_path_angle_deg": result.flight_path_angle_in(frame),
         "mass_kg": result.mass_kg,
     }
-    if law.cutoff(row, config)[0, CUTOFF_KIND] != events.NONE:  # reliability outputs
+    if answer.has_cutoff:  # reliability outputs
         outputs["success"] = result.reached(config.target, tolerances or Tolerances()).astype(float)
         outputs["propellant_left_kg"] = left
     indices = {}
@@ -191,8 +187,6 @@ def one_at_a_time_spread(config: Config, design: Sequence[float], parameter: int
                          sigmas: float = 1.0) -> dict[str, float]:
     """Change of each output when one parameter moves from -sigmas to +sigmas (the others
     nominal): a screening check of the Sobol ranking."""
-    from robust_ascent.simulate import simulate
-
     law = law_of(config)
     row = law.as_designs(design)
     dims = dimensions(config)
