@@ -1,47 +1,227 @@
-"""The layering rule: physics kernels import nothing from the layers above them."""
+"""The package's layers: every import runs down (or within a layer, without a circle), the
+physics kernels import nothing but physics, and an import inside a function only defers a
+heavy optional library.
+
+The layer order, bottom to top, is the one docs/extending.md draws. The checks read the
+source (ast), so they see imports in functions and under ``if TYPE_CHECKING:`` as well as at
+module level; a failing check names the file, the line and the import.
+"""
 
 from __future__ import annotations
 
 import ast
+import subprocess
+import sys
+from dataclasses import dataclass
 from pathlib import Path
 
 import pytest
 
-import robust_ascent.physics
+import robust_ascent
 
-FORBIDDEN = ("robust_ascent.config", "robust_ascent.report", "robust_ascent.cli",
-             "robust_ascent.simulate", "robust_ascent.plan", "robust_ascent.data",
-             "robust_ascent.guidance", "robust_ascent.studies.montecarlo", "robust_ascent.optimize",
-             "pydantic", "matplotlib", "rich")
+PACKAGE = Path(robust_ascent.__file__).parent
+LAYERS: tuple[tuple[str, ...], ...] = (
+    ("robust_ascent.physics", "robust_ascent.errors", "robust_ascent.interrupts",
+     "robust_ascent.jsonable"),
+    ("robust_ascent.data", "robust_ascent.staging", "robust_ascent.flight_end",
+     "robust_ascent.executors"),
+    ("robust_ascent.guidance",),
+    ("robust_ascent.config",),
+    ("robust_ascent.plan",),
+    ("robust_ascent.simulate",),
+    ("robust_ascent.reference", "robust_ascent.uncertainty"),
+    ("robust_ascent.optimize",),
+    ("robust_ascent.studies",),
+    ("robust_ascent.report",),
+    ("robust_ascent.cli", "robust_ascent.__main__"),
+    ("robust_ascent",),  # the package's face: load_config, simulate
+)
+"""Bottom to top; a module belongs to the layer of the longest prefix that names it."""
+DEFERRED = ("matplotlib", "dask", "distributed", "SALib")
+"""Heavy optional libraries a function may import where it needs them (with a comment)."""
+PLATFORM_OPTIONAL = ("fcntl",)
+"""Standard modules missing on some platforms: imported where their absence is handled."""
+PHYSICS_MAY_IMPORT = ("robust_ascent.physics", "numpy", "numba", "math", "collections",
+                      "enum", "hashlib", "pathlib", "__future__")
 
 
-def test_physics_imports_only_physics_and_numerics():
-    folder = Path(robust_ascent.physics.__file__).parent
-    offenders = []
-    for path in sorted(folder.glob("*.py")):
-        for node in ast.walk(ast.parse(path.read_text())):
+@dataclass(frozen=True)
+class Edge:
+    """``importer`` imports ``imported`` at ``line``; ``local`` when inside a function."""
+
+    importer: str
+    imported: str
+    path: Path
+    line: int
+    local: bool
+    commented: bool
+
+    def __str__(self) -> str:
+        where = "in a function" if self.local else "at module level"
+        return (f"{self.path.relative_to(PACKAGE.parent)}:{self.line}: {self.importer} -> "
+                f"{self.imported} ({where})")
+
+
+def module_name(path: Path) -> str:
+    parts = list(path.relative_to(PACKAGE.parent).with_suffix("").parts)
+    if parts[-1] == "__init__":
+        parts.pop()
+    return ".".join(parts)
+
+
+def _modules() -> dict[str, Path]:
+    return {module_name(p): p for p in sorted(PACKAGE.rglob("*.py"))}
+
+
+def _resolve(name: str, modules: dict[str, Path]) -> str:
+    """The package module an imported name lives in (``a.b.c`` -> the longest module)."""
+    while name and name not in modules:
+        name = name.rpartition(".")[0]
+    return name
+
+
+def import_edges() -> list[Edge]:
+    """Every import of every module of the package (any library, not only this package)."""
+    modules = _modules()
+    edges = []
+    for importer, path in modules.items():
+        text = path.read_text()
+        lines = text.splitlines()
+        tree = ast.parse(text)
+        local_lines = {sub.lineno for node in ast.walk(tree)
+                       if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef)
+                       for sub in ast.walk(node) if isinstance(sub, ast.Import | ast.ImportFrom)}
+        for node in ast.walk(tree):
             if isinstance(node, ast.Import):
                 names = [alias.name for alias in node.names]
             elif isinstance(node, ast.ImportFrom):
-                names = [node.module or ""]
+                base = node.module or ""
+                names = [f"{base}.{alias.name}" for alias in node.names]
             else:
                 continue
-            offenders += [f"{path.name}: {n}" for n in names if n.startswith(FORBIDDEN)]
+            commented = "#" in lines[node.lineno - 1] or (
+                node.lineno > 1 and lines[node.lineno - 2].strip().startswith("#"))
+            for name in names:
+                target = _resolve(name, modules) if name.startswith("robust_ascent") else name
+                edges.append(Edge(importer, target, path, node.lineno,
+                                  node.lineno in local_lines, commented))
+    return edges
+
+
+def layer_of(module: str) -> int:
+    best, rank = -1, -1
+    for i, names in enumerate(LAYERS):
+        for name in names:
+            if (module == name or module.startswith(name + ".")) and len(name) > best:
+                best, rank = len(name), i
+    return rank
+
+
+def circles(edges: list[Edge]) -> list[list[str]]:
+    """The import circles among the package's modules (Tarjan's strongly connected
+    components of more than one module, or a module importing itself)."""
+    graph: dict[str, set[str]] = {}
+    for e in edges:
+        if e.imported.startswith("robust_ascent"):
+            graph.setdefault(e.importer, set()).add(e.imported)
+            graph.setdefault(e.imported, set())
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    on_stack: set[str] = set()
+    found: list[list[str]] = []
+
+    def visit(v: str) -> None:
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        on_stack.add(v)
+        for w in sorted(graph[v]):
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in on_stack:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            component = []
+            while True:
+                w = stack.pop()
+                on_stack.discard(w)
+                component.append(w)
+                if w == v:
+                    break
+            if len(component) > 1 or v in graph[v]:
+                found.append(sorted(component))
+
+    for v in sorted(graph):
+        if v not in index:
+            visit(v)
+    return found
+
+
+def upward(edges: list[Edge]) -> list[Edge]:
+    """Imports from a lower layer into a higher one, the package's face excepted (importing
+    any module of a package runs its __init__ first: that is Python's, not an arrow)."""
+    return [e for e in edges if e.imported.startswith("robust_ascent")
+            and e.imported != "robust_ascent" and layer_of(e.imported) > layer_of(e.importer)]
+
+
+def misplaced_local_imports(edges: list[Edge]) -> list[Edge]:
+    """Imports inside functions that do not defer a heavy optional library, or do without a
+    comment saying so."""
+    allowed = DEFERRED + PLATFORM_OPTIONAL
+    return [e for e in edges if e.local and not (e.imported.startswith(allowed) and e.commented)]
+
+
+EDGES = import_edges()
+
+
+def test_every_module_has_a_layer():
+    assert [m for m in _modules() if layer_of(m) < 0] == []
+
+
+def test_no_import_circle():
+    assert circles(EDGES) == []
+
+
+def test_no_import_runs_up_a_layer():
+    assert [str(e) for e in upward(EDGES)] == []
+
+
+def test_functions_import_only_heavy_optional_libraries_with_a_comment():
+    assert [str(e) for e in misplaced_local_imports(EDGES)] == []
+
+
+def test_physics_imports_only_physics_and_numerics():
+    offenders = [str(e) for e in EDGES if e.importer.startswith("robust_ascent.physics")
+                 and not e.imported.startswith(PHYSICS_MAY_IMPORT)]
     assert offenders == []
+
+
+def test_the_checks_catch_an_injected_circle_and_an_upward_import():
+    """The checks themselves: a kernel importing a study (up five layers) and that study's own
+    imports close a circle; both are reported, and so is a function-local import of it."""
+    path = PACKAGE / "physics" / "eom.py"
+    injected = [*EDGES,
+                Edge("robust_ascent.physics.eom", "robust_ascent.studies.montecarlo", path, 1,
+                     False, False),
+                Edge("robust_ascent.physics.eom", "robust_ascent.studies.montecarlo", path, 2,
+                     True, True)]
+    found = circles(injected)
+    assert any({"robust_ascent.physics.eom", "robust_ascent.studies.montecarlo"} <= set(c)
+               for c in found)
+    assert any(e.importer == "robust_ascent.physics.eom" for e in upward(injected))
+    assert any(e.line == 2 for e in misplaced_local_imports(injected))
 
 
 @pytest.mark.parametrize("module", [
     "robust_ascent.studies.montecarlo", "robust_ascent.studies.reliability",
-    "robust_ascent.studies.sensitivity",
-    "robust_ascent.optimize.problems", "robust_ascent.report.montecarlo",
-    "robust_ascent.guidance", "robust_ascent.plan",
+    "robust_ascent.studies.sensitivity", "robust_ascent.optimize.problems",
+    "robust_ascent.report.montecarlo", "robust_ascent.guidance", "robust_ascent.plan",
+    "robust_ascent.config", "robust_ascent.physics.flight", "robust_ascent.staging",
 ])
 def test_each_module_imports_first(module):
-    """No import cycle bites whichever module a program imports first (a fresh interpreter
-    each: a cycle only shows from the side that starts it)."""
-    import subprocess
-    import sys
-
+    """No import order bites whichever module a program imports first (a fresh interpreter
+    each: a circle only shows from the side that starts it)."""
     done = subprocess.run([sys.executable, "-c", f"import {module}"], capture_output=True,
                           text=True, timeout=120)
     assert done.returncode == 0, done.stderr[-2000:]

@@ -9,14 +9,20 @@ stop or Ctrl-C wastes little work.
 
 from __future__ import annotations
 
+import gc
 import logging
+import multiprocessing
 import os
 import signal
 import threading
 from collections import deque
 from collections.abc import Callable, Iterable, Iterator
+from concurrent.futures import ProcessPoolExecutor
 from contextlib import AbstractContextManager, contextmanager
+from multiprocessing import forkserver, resource_tracker
 from typing import Any
+
+import numba
 
 from robust_ascent.errors import ConfigError, ExecutionError
 from robust_ascent.interrupts import sigint_deferred
@@ -64,9 +70,6 @@ def worker_context() -> Any:
     instruction. Forking from the single-threaded server, never from this process, keeps
     numba's thread pools safe (the reason plain 'fork' is not used).
     """
-    import multiprocessing
-    from multiprocessing import forkserver
-
     context = multiprocessing.get_context("forkserver")
     if getattr(forkserver._forkserver, "_forkserver_pid", None) is None:
         context.set_forkserver_preload(["numpy", "numba"])
@@ -83,8 +86,6 @@ def _start_quiet_resource_tracker() -> None:
     Ctrl-C cannot release it, and the tracker, which removes it, would warn of a "leaked
     semaphore" at exit. The removal is all that is needed; the warning is noise.
     """
-    from multiprocessing import resource_tracker
-
     if getattr(resource_tracker._resource_tracker, "_fd", None) is not None:
         return
     saved = os.dup(2)
@@ -121,8 +122,6 @@ class ThreadExecutor(Executor):
     """In-process: numba's threads parallelise each chunk over its trajectories."""
 
     def __init__(self, threads: int | None = None) -> None:
-        import numba
-
         available = int(numba.config.NUMBA_NUM_THREADS)  # type: ignore[attr-defined]
         self.workers = min(threads, available) if threads else numba.get_num_threads()
 
@@ -173,8 +172,6 @@ class ProcessExecutor(_Windowed):
     name = "processes"
 
     def __init__(self, workers: int | None = None) -> None:
-        from concurrent.futures import ProcessPoolExecutor
-
         self.workers = workers or usable_cpus()
         self._pool = ProcessPoolExecutor(max_workers=self.workers, mp_context=worker_context(),
                                          initializer=_ignore_sigint)
@@ -201,7 +198,6 @@ class ProcessExecutor(_Windowed):
         self._pool.shutdown(wait=True, cancel_futures=True)
         # Release the pool's queues (and their named semaphores) now, not at interpreter
         # exit, where the resource tracker would warn of them as leaked.
-        import gc
 
         del self._pool
         gc.collect()

@@ -11,6 +11,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from robust_ascent import __version__
 from robust_ascent.cli.common import EXIT_USAGE, Parser, parse_design
 from robust_ascent.cli.montecarlo import cmd_montecarlo
 from robust_ascent.cli.optimize import cmd_optimize
@@ -91,7 +92,6 @@ def build_parser() -> argparse.ArgumentParser:
         prog="ascent",
         description="Robust optimum ascent trajectories of a satellite launch vehicle.",
     )
-    from robust_ascent import __version__
 
     parser.add_argument("--version", action="version", version=f"ascent {__version__}")
     commands = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=Parser)

@@ -7,8 +7,20 @@ import sys
 from typing import Any, NoReturn
 
 from rich.console import Console
+from rich.progress import (
+    BarColumn,
+    MofNCompleteColumn,
+    Progress,
+    TextColumn,
+    TimeElapsedColumn,
+    TimeRemainingColumn,
+)
 
-from robust_ascent.errors import DesignError
+from robust_ascent.config import load_config, with_law
+from robust_ascent.config.io import printable
+from robust_ascent.errors import ConfigError, DesignError
+from robust_ascent.guidance import LAWS, PAPER_PITCH_PROGRAM, law_of
+from robust_ascent.report.output import OutputFolder, check_output_folder, listing
 
 EXIT_USAGE = 2
 
@@ -17,8 +29,6 @@ class Parser(argparse.ArgumentParser):
     """argparse, but a usage error is one line (no usage dump) and exit status 2."""
 
     def error(self, message: str) -> NoReturn:
-        from robust_ascent.config.io import printable
-
         print(f"error: {printable(message)} (see '{self.prog} --help')", file=sys.stderr)
         raise SystemExit(EXIT_USAGE)
 
@@ -26,8 +36,6 @@ class Parser(argparse.ArgumentParser):
 def parse_design(text: str, law: Any = None) -> tuple[float, ...]:
     """'V1,V2,...' in the law's order, or 'NAME=V,...' by the law's design names, -> floats,
     with a one-line error naming what is wrong (default law: the paper's eq. 2)."""
-    from robust_ascent.guidance import PAPER_PITCH_PROGRAM
-
     law = law or PAPER_PITCH_PROGRAM
     names = law.design_names
     parts = [p.strip() for p in text.split(",")]
@@ -57,9 +65,6 @@ def parse_design(text: str, law: Any = None) -> tuple[float, ...]:
 
 def load_cli_config(args: argparse.Namespace) -> Any:
     """The --config file (or the --vehicle, or the default), with --law applied."""
-    from robust_ascent.config import load_config, with_law
-    from robust_ascent.guidance import LAWS
-
     config_file = getattr(args, "config", None)
     vehicle = getattr(args, "vehicle", None)
     if config_file is not None and vehicle is not None:
@@ -76,8 +81,6 @@ def load_cli_config(args: argparse.Namespace) -> Any:
 def config_and_design(args: argparse.Namespace) -> tuple[Any, tuple[float, ...]]:
     """The configuration (--config/--vehicle, --law) and the --design (or the law's basic
     design)."""
-    from robust_ascent.guidance import law_of
-
     cfg = load_cli_config(args)
     law = law_of(cfg)
     design = (tuple(float(v) for v in law.basic_design(cfg)) if args.design is None
@@ -88,8 +91,6 @@ def config_and_design(args: argparse.Namespace) -> tuple[Any, tuple[float, ...]]
 def check_out(args: argparse.Namespace, allow: tuple[str, ...] = ()) -> None:
     """Before any work: --out must be able to take the results (and, unless --overwrite,
     hold none)."""
-    from robust_ascent.report.output import check_output_folder
-
     if args.out is None and getattr(args, "overwrite", False):
         raise DesignError("--overwrite applies to the results in --out: give --out DIR")
     if args.out is not None:
@@ -99,9 +100,6 @@ def check_out(args: argparse.Namespace, allow: tuple[str, ...] = ()) -> None:
 
 def write_out(args: argparse.Namespace, write: Any) -> None:
     """Stage ``write(folder)`` into --out, all or nothing, and say what was written."""
-    from robust_ascent.errors import ConfigError
-    from robust_ascent.report.output import OutputFolder
-
     staged = OutputFolder(args.out, overwrite=args.overwrite)
     try:
         with staged as folder:
@@ -114,9 +112,6 @@ def write_out(args: argparse.Namespace, write: Any) -> None:
 
 def say_written(out: Any, names: list[str], kept: list[str] | None = None) -> None:
     """One line on stderr (stdout may be JSON): where the files went, and which."""
-    from robust_ascent.config.io import printable
-    from robust_ascent.report.output import listing
-
     shown = listing(names) if len(names) > 8 else ", ".join(names)
     print(printable(f"wrote {len(names)} file{'s' if len(names) != 1 else ''} to {out}: "
                     f"{shown}" + (f"; your files of the same names were kept as "
@@ -125,8 +120,6 @@ def say_written(out: Any, names: list[str], kept: list[str] | None = None) -> No
 
 def rich_progress(label: str, *extra: Any, transient: bool = True) -> Any:
     """A rich Progress on stderr: label, bar, done/total, ``extra`` columns, elapsed time."""
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
-
     return Progress(TextColumn(label), BarColumn(), MofNCompleteColumn(), *extra,
                     TimeElapsedColumn(), console=Console(stderr=True), transient=transient)
 
@@ -142,7 +135,6 @@ class ProgressBar:
     def __enter__(self) -> Any:
         if not self.enabled:
             return None
-        from rich.progress import TimeRemainingColumn
 
         self._bar = rich_progress("trajectories", TimeRemainingColumn())
         self._bar.start()

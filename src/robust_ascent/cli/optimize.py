@@ -8,11 +8,19 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from pydantic import ValidationError
 from rich.console import Console
+from rich.markup import escape
+from rich.progress import TextColumn
 from rich.table import Table
 
-from robust_ascent.cli.common import ProgressBar, rich_progress, say_written
+from robust_ascent.cli.common import ProgressBar, load_cli_config, rich_progress, say_written
+from robust_ascent.config.io import describe_validation_error
 from robust_ascent.errors import ConfigError
+from robust_ascent.guidance import law_named
+from robust_ascent.optimize import load_study, optimize
+from robust_ascent.optimize.run import CHECKPOINT
+from robust_ascent.report.optimize import write_optimization_outputs
 from robust_ascent.report.output import (
     check_output_folder,
     clear_previous_outputs,
@@ -21,9 +29,6 @@ from robust_ascent.report.output import (
 
 
 def cmd_optimize(args: argparse.Namespace) -> int:
-    from robust_ascent.optimize import load_study, optimize
-    from robust_ascent.optimize.run import CHECKPOINT
-
     if args.resume is not None:
         given = [flag for flag, value in (("--config", args.config), ("--study", args.study),
                                           ("--generations", args.generations),
@@ -41,8 +46,6 @@ def cmd_optimize(args: argparse.Namespace) -> int:
         cfg = None
         total = None
     else:
-        from robust_ascent.cli.common import load_cli_config
-
         cfg = load_cli_config(args)
         study = _study_with_overrides(load_study(args.study), args)
         total = study.algorithm.generations
@@ -73,8 +76,6 @@ def cmd_optimize(args: argparse.Namespace) -> int:
         print(f"the run in {args.resume} had already finished: its result is shown again",
               file=sys.stderr)
     if out is not None:
-        from robust_ascent.report.optimize import write_optimization_outputs
-
         try:
             names = write_optimization_outputs(result, Path(out))
             names.append(CHECKPOINT)
@@ -99,10 +100,6 @@ def cmd_optimize(args: argparse.Namespace) -> int:
 
 
 def _study_with_overrides(study: Any, args: argparse.Namespace) -> Any:
-    from pydantic import ValidationError
-
-    from robust_ascent.config.io import describe_validation_error
-
     algorithm = {k: v for k, v in (("generations", args.generations),
                                    ("population", args.population)) if v is not None}
     robust = {"samples": args.samples} if args.samples is not None else {}
@@ -122,8 +119,6 @@ def _study_with_overrides(study: Any, args: argparse.Namespace) -> Any:
 
 def _print_front(result: Any) -> None:
     """The non-dominated set, best mass first, the eq. (15) pick starred."""
-    from robust_ascent.guidance import law_named
-
     front = result.front
     names = law_named(result.extra.get("law", "paper")).design_names
     best = result.weighted_sum_best
@@ -164,7 +159,6 @@ class GenerationProgressBar(ProgressBar):
     def __enter__(self) -> Any:
         if not self.enabled:
             return None
-        from rich.progress import TextColumn
 
         self._bar = rich_progress("generation", TextColumn("{task.fields[status]}"))
         self._bar.start()
@@ -186,14 +180,12 @@ def _print_optimization(result: Any) -> None:
                   f"{result.wall_time_s:.1f} s")
     table.add_column("quantity")
     table.add_column("best design", justify="right")
-    from robust_ascent.guidance import law_named
 
     for variable in law_named(result.extra.get("law", "paper")).variables:
         table.add_row(f"{variable.name.rsplit('_', 1)[0]} ({variable.unit})",
                       f"{best[variable.name]:.3f}")
     table.add_row("final mass (kg)", f"{best['final_mass_kg']:,.1f}")
     objective = best["objective"]
-    from rich.markup import escape
 
     label = escape(result.extra.get("objective_label", ""))  # "[t]" is not rich markup
     table.add_row(f"objective {label}", ", ".join(f"{v:.6g}" for v in objective)

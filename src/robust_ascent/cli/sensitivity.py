@@ -10,11 +10,11 @@ from rich.console import Console
 from rich.table import Table
 
 from robust_ascent.cli.common import ProgressBar, check_out, config_and_design, write_out
+from robust_ascent.report.sensitivity import write_sensitivity_outputs
+from robust_ascent.studies.sensitivity import run_sensitivity
 
 
 def cmd_sensitivity(args: argparse.Namespace) -> None:
-    from robust_ascent.studies.sensitivity import run_sensitivity
-
     cfg, x = config_and_design(args)
     check_out(args)
     with ProgressBar(None, enabled=not args.no_progress) as update:
@@ -23,8 +23,6 @@ def cmd_sensitivity(args: argparse.Namespace) -> None:
                                  scheduler=args.scheduler, chunk_size=args.chunk,
                                  progress=update)
     if args.out is not None:
-        from robust_ascent.report.sensitivity import write_sensitivity_outputs
-
         write_out(args, lambda folder: write_sensitivity_outputs(result, folder))
     if args.json:
         print(json.dumps(result.as_json(), indent=2))

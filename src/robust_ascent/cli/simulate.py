@@ -11,18 +11,21 @@ from rich.console import Console
 from rich.table import Table
 
 from robust_ascent.cli.common import check_out, config_and_design, write_out
+from robust_ascent.config import default_config_text, load_config
+from robust_ascent.config.io import printable, read_toml
 from robust_ascent.errors import ConfigError, DesignError
+from robust_ascent.guidance import law_of
+from robust_ascent.optimize import load_study
+from robust_ascent.optimize.template import study_template_text
+from robust_ascent.plan import compile_plan
+from robust_ascent.report.trajectory import plot_history, write_history_csv
+from robust_ascent.simulate import simulate
 
 
 def cmd_config(args: argparse.Namespace) -> None:
-    from robust_ascent.config import default_config_text, load_config
-    from robust_ascent.config.io import printable
-
     if args.config_command == "show":
         sys.stdout.write(default_config_text(args.vehicle))
         return
-    from robust_ascent.guidance import law_of
-    from robust_ascent.plan import compile_plan
 
     if _looks_like_study(args.file):
         _check_study(args.file)
@@ -42,8 +45,6 @@ CONFIG_TABLES = {"vehicle", "mission", "earth", "numerics", "uncertainty", "guid
 def _looks_like_study(file: Path) -> bool:
     """A file with study tables and no config table is a study file (a misspelt study key
     is then named as such); anything else is read, and judged, as a config."""
-    from robust_ascent.config.io import read_toml
-
     try:
         keys = set(read_toml(file, "config file"))  # refuses FIFOs, devices, huge files
     except ConfigError:
@@ -52,10 +53,7 @@ def _looks_like_study(file: Path) -> bool:
 
 
 def _check_study(file: Path) -> None:
-    from robust_ascent.optimize import load_study
-
     study = load_study(file)
-    from robust_ascent.config.io import printable
 
     print(f"{printable(str(file))}: valid study file; population {study.algorithm.population}, "
           f"{study.algorithm.generations} generations, robust objective "
@@ -65,11 +63,8 @@ def _check_study(file: Path) -> None:
 
 def cmd_study(args: argparse.Namespace) -> None:
     if args.study_command == "show":
-        from robust_ascent.optimize.template import study_template_text
-
         sys.stdout.write(study_template_text())
         return
-    from robust_ascent.config.io import read_toml
 
     data = read_toml(args.file, f"study file {args.file}")
     misplaced = sorted(set(data) & CONFIG_TABLES)
@@ -81,8 +76,6 @@ def cmd_study(args: argparse.Namespace) -> None:
 
 
 def cmd_simulate(args: argparse.Namespace) -> None:
-    from robust_ascent.simulate import simulate
-
     cfg, x = config_and_design(args)
     if args.step is not None and not (1e-3 <= args.step <= 60):
         raise DesignError(f"--step {args.step:g}: must be within 0.001-60 s")
@@ -104,8 +97,6 @@ def cmd_simulate(args: argparse.Namespace) -> None:
 
 
 def _write_simulation_outputs(args: argparse.Namespace, result, summary: dict, cfg) -> None:
-    from robust_ascent.report.trajectory import plot_history, write_history_csv
-
     assert result.histories is not None
     history = result.histories[0]
     title = f"{result.law.name}: {result.law.describe_design(result.designs[0])}"
@@ -119,8 +110,6 @@ def _write_simulation_outputs(args: argparse.Namespace, result, summary: dict, c
 
 
 def _print_summary(summary: dict, cfg) -> None:
-    from robust_ascent.guidance import law_of
-
     target = cfg.target
     final = summary["final"]
     orbit = summary["orbit"]

@@ -19,6 +19,8 @@ from typing import Any
 
 import dill
 import numpy as np
+from pymoo.core.algorithm import Algorithm as PymooAlgorithm
+from scipy.optimize import minimize
 
 from robust_ascent.config.models import Config
 from robust_ascent.errors import ConfigError
@@ -258,8 +260,6 @@ def _polish(result: OptimizationResult, evaluator: DesignEvaluator) -> None:
     """Nelder-Mead from the GA's best design, on (violation, objective) folded into one
     number, within the bounds; the polished design replaces the best only if it ranks better.
     """
-    from scipy.optimize import minimize
-
     study, mode, law = evaluator.study, evaluator.mode, evaluator.law
     lower, upper = study_bounds(study, law)
     start = np.array([result.best[name] for name in law.design_names])
@@ -325,8 +325,6 @@ def _load_checkpoint(folder: Path) -> dict[str, Any]:
 
 def _wrongly_typed(state: dict[str, Any]) -> str | None:
     """The first entry of a loaded checkpoint whose type is not what a run stores."""
-    from pymoo.core.algorithm import Algorithm as PymooAlgorithm
-
     checks = {
         "mode": lambda v: v in MODES,
         "algorithm_name": lambda v: isinstance(v, str),

@@ -30,6 +30,9 @@ from scipy import stats
 
 from robust_ascent.config.models import Config, Tolerances
 from robust_ascent.errors import ConfigError
+from robust_ascent.guidance import law_of
+from robust_ascent.simulate import simulate
+from robust_ascent.uncertainty import dispersed_inputs
 
 DEFAULT_PROBABILITY = 0.99865
 DEFAULT_CONFIDENCE = 0.90
@@ -189,10 +192,6 @@ def search_payload_capability(
 
     The first bracket step is the nominal flight's propellant left (at least 100 kg).
     """
-    from robust_ascent.guidance import law_of
-    from robust_ascent.simulate import simulate
-    from robust_ascent.uncertainty import dispersed_inputs
-
     law = law_of(config)
     row = law.as_designs(design)
     designs = np.repeat(row, len(factors), axis=0)
