@@ -31,8 +31,12 @@ def test_physics_imports_only_physics_and_numerics():
 
 
 @pytest.mark.parametrize("module", [
-    "robust_ascent.studies.montecarlo", "robust_ascent.studies.reliability", "robust_ascent.studies.sensitivity",
-    "robust_ascent.optimize.problems", "robust_ascent.report.montecarlo",
+    "robust_ascent.studies.montecarlo", "robust_ascent.studies.reliability",
+    "robust_ascent.studies.sensitivity", "robust_ascent.studies.results",
+    "robust_ascent.studies.phrasing", "robust_ascent.studies.tables",
+    "robust_ascent.studies.verdicts", "robust_ascent.studies.guided",
+    "robust_ascent.studies.reproduce", "robust_ascent.optimize.problems",
+    "robust_ascent.report.montecarlo", "robust_ascent.report.reproduce",
     "robust_ascent.guidance", "robust_ascent.plan",
 ])
 def test_each_module_imports_first(module):

@@ -33,8 +33,6 @@ from robust_ascent.report.reproduce import (
     figure_captions,
     inline_html,
     mass_figure,
-    paper_design_table,
-    table_3,
     trajectory_figures,
     write_reproduction,
 )
@@ -133,7 +131,7 @@ def _section(markdown: str, heading: str) -> str:
 
 
 def _captions(report: QuickReport) -> dict[str, str]:
-    return figure_captions(report.rep, table_3(report.rep))
+    return figure_captions(report.rep, report.rep.table3)
 
 
 def _legend_texts(fig: Any) -> list[str]:
@@ -150,7 +148,7 @@ def test_summary_opens_the_report_and_says_what_holds_and_what_is_feasible(quick
     assert headings[0] == "Summary"
     summary = _section(md, "Summary")
     assert "Feasible designs" in summary and "miss = achieved − target" in summary
-    rows = table_3(quick.rep)
+    rows = quick.rep.table3
     if not any(r["feasible"] for r in rows):
         assert "**none** of this run's designs" in summary
     for claim in json.loads(quick.text("claims.json")):
@@ -172,7 +170,7 @@ def test_coinciding_optima_are_said_in_summary_caption_figures_and_legends(quick
         assert "same design" in captions[name], name
     for name, fig in trajectory_figures(rep).items():
         assert "deterministic = robust optimum (same design)" in _legend_texts(fig), name
-    fig = mass_figure(rep, table_3(rep), paper_design_table(rep))
+    fig = mass_figure(rep, rep.table3, rep.paper_table)
     assert "robust\n(= deterministic)" in [t.get_text() for t in fig.axes[0].get_xticklabels()]
 
 
@@ -180,10 +178,23 @@ def test_more_mass_verdict_carries_the_caveat_that_both_miss_the_target(quick):
     claims = json.loads(quick.text("claims.json"))
     more_mass = next(c for c in claims if c["claim"].startswith("The deterministic optimum "
                                                                  "carries more mass"))
-    rows = {r["design"]: r for r in table_3(quick.rep)}
+    rows = {r["design"]: r for r in quick.rep.table3}
     assert not rows["basic"]["feasible"] and not rows["deterministic"]["feasible"]
     assert more_mass["why"].startswith("Caveat: both designs miss the target")
     assert "(both designs miss the target)" in _section(quick.text("report.md"), "Summary")
+
+
+def test_the_report_writes_the_tables_and_verdicts_the_study_drew(quick):
+    """The rows and the verdicts are the study's (studies.tables, studies.verdicts), kept on
+    the result; the report writes them as they are."""
+    rep = quick.rep
+    assert rep.guided is not None and rep.guided.claim == rep.all_claims[-1]
+    assert json.loads(quick.text("claims.json")) == json.loads(json.dumps(rep.all_claims))
+    assert json.loads(quick.text("table3.json")) == json.loads(json.dumps(rep.table3))
+    assert json.loads(quick.text("table3_paper_designs.json")) == json.loads(
+        json.dumps(rep.paper_table))
+    assert json.loads(quick.text("table_guided.json")) == json.loads(
+        json.dumps(rep.guided.table))
 
 
 # 2. the paper's own designs flown on this model, Table 3 files unchanged in form
@@ -348,8 +359,8 @@ def test_target_lines_are_drawn_and_labelled_from_the_config(which, request):
 
 
 def test_final_mass_figure_starts_at_zero_and_labels_its_bars(quick):
-    rows = table_3(quick.rep)
-    paper_rows = paper_design_table(quick.rep)
+    rows = quick.rep.table3
+    paper_rows = quick.rep.paper_table
     fig = mass_figure(quick.rep, rows, paper_rows)
     ax = fig.axes[0]
     assert ax.get_ylim()[0] == 0.0

@@ -28,15 +28,23 @@ import numpy as np
 
 from robust_ascent.config.models import Config
 from robust_ascent.report.montecarlo import MAX_DRAWN_TRAJECTORIES
-from robust_ascent.studies.guided import GUIDED_DESIGNS, GuidedStudy, guided_claim, guided_table
-from robust_ascent.studies.reliability import DEFAULT_PROBABILITY
-from robust_ascent.studies.reproduce import (
-    DESIGNS,
-    PAPER_TABLE_3,
-    WARMUP_STAGE,
-    Reproduction,
-    run_file_text,
+from robust_ascent.studies.phrasing import (
+    km_text,
+    misses_text,
+    number_text,
+    target_text,
+    tolerance_text,
 )
+from robust_ascent.studies.reliability import DEFAULT_PROBABILITY
+from robust_ascent.studies.reproduce import WARMUP_STAGE, run_file_text
+from robust_ascent.studies.results import (
+    DESIGNS,
+    GUIDED_DESIGNS,
+    PAPER_TABLE_3,
+    GuidedStudy,
+    Reproduction,
+)
+from robust_ascent.studies.verdicts import gamma_misses_everywhere, spread_reason
 
 PAPER_TITLE = ("Robust Optimum Trajectory Design of a Satellite Launch Vehicle in the Presence "
                "of Uncertainties")
@@ -77,229 +85,6 @@ FRAME_WORDS = {"inertial": "inertial", "relative": "Earth-relative"}
 PAPER_DESIGN_TABLE = "table3_paper_designs"
 
 
-# --- tables ------------------------------------------------------------------------------
-
-
-def _miss_and_feasible(rep: Reproduction, result: Any) -> tuple[tuple[float, ...], bool]:
-    tol = rep.study.constraints.tolerances
-    miss = tuple(float(v) for v in result.target_misses(rep.config.target)[0])
-    feasible = (abs(miss[0]) <= tol.altitude_m and abs(miss[1]) <= tol.speed_mps
-                and abs(miss[2]) <= tol.flight_path_angle_deg)
-    return miss, bool(feasible)
-
-
-def table_3(rep: Reproduction) -> list[dict[str, Any]]:
-    """One row per design: this run's values beside the paper's."""
-    rows = []
-    for name in DESIGNS:
-        x = rep.designs[name]
-        mc = rep.montecarlo[name].summary
-        result = rep.nominal[name]
-        miss, feasible = _miss_and_feasible(rep, result)
-        paper = PAPER_TABLE_3[name]
-        rows.append({
-            "design": name,
-            "t1_s": x[0], "tf_s": x[1], "theta1_deg": x[2],
-            "final_mass_t": float(result.mass_kg[0]) / 1e3,
-            "miss_altitude_m": miss[0], "miss_speed_mps": miss[1],
-            "miss_flight_path_angle_deg": miss[2],
-            # None where every sample of the design failed (shown as a dash)
-            "altitude_std_km": _scaled(mc["altitude_m"]["std"], 1e3),
-            "mean_abs_altitude_dev_km": _scaled(mc["altitude_m"]["mean_abs_dev_from_target"],
-                                                1e3),
-            "speed_std_mps": mc["speed_mps"]["std"],
-            "feasible": feasible,
-            "failed_samples": mc["failed"],
-            "paper_t1_s": paper["t1_s"], "paper_tf_s": paper["tf_s"],
-            "paper_theta1_deg": paper["theta1_deg"], "paper_final_mass_t": paper["final_mass_t"],
-            "paper_mean_abs_altitude_dev_km": paper.get("mean_abs_altitude_dev_km"),
-        })
-    return rows
-
-
-def paper_design_table(rep: Reproduction) -> list[dict[str, Any]]:
-    """One row per design of the paper's Table 3 flown on this model (nominal and under this
-    run's Monte Carlo samples), beside what Table 3 prints for it."""
-    rows = []
-    for name in DESIGNS:
-        paper = PAPER_TABLE_3[name]
-        row: dict[str, Any] = {
-            "design": name, "source": "paper, Table 3",
-            "t1_s": paper["t1_s"], "tf_s": paper["tf_s"], "theta1_deg": paper["theta1_deg"],
-        }
-        if name not in rep.paper_designs:
-            row.update({"status": f"not flown: {rep.paper_errors.get(name, 'unknown')}",
-                        "final_mass_t": None, "miss_altitude_m": None, "miss_speed_mps": None,
-                        "miss_flight_path_angle_deg": None, "altitude_std_km": None,
-                        "mean_abs_altitude_dev_km": None, "speed_std_mps": None,
-                        "feasible": False, "failed_samples": None, "samples": None})
-        else:
-            result = rep.paper_nominal[name]
-            mc = rep.paper_montecarlo[name].summary
-            miss, feasible = _miss_and_feasible(rep, result)
-            row.update({
-                "status": str(result.status[0]),
-                "final_mass_t": float(result.mass_kg[0]) / 1e3,
-                "miss_altitude_m": miss[0], "miss_speed_mps": miss[1],
-                "miss_flight_path_angle_deg": miss[2],
-                "altitude_std_km": _scaled(mc["altitude_m"]["std"], 1e3),
-                "mean_abs_altitude_dev_km": _scaled(
-                    mc["altitude_m"]["mean_abs_dev_from_target"], 1e3),
-                "speed_std_mps": mc["speed_mps"]["std"],
-                "feasible": feasible, "failed_samples": mc["failed"], "samples": mc["samples"],
-            })
-        row["paper_final_mass_t"] = paper["final_mass_t"]
-        row["paper_mean_abs_altitude_dev_km"] = paper.get("mean_abs_altitude_dev_km")
-        rows.append(row)
-    return rows
-
-
-def _scaled(value: float | None, divisor: float) -> float | None:
-    return None if value is None else value / divisor
-
-
-def _fmt(value: float | None, spec: str) -> str:
-    return "—" if value is None else format(value, spec)
-
-
-def _ratio(top: float | None, bottom: float | None) -> float:
-    if top is None or bottom is None:
-        return float("nan")  # a design whose samples all failed has no spread
-    return top / bottom if bottom else float(np.inf)
-
-
-def _km(config: Config) -> str:
-    """The target altitude as prose: '200 km'."""
-    return f"{config.target.altitude_m / 1e3:g} km"
-
-
-def _same_optima(rep: Reproduction) -> bool:
-    return bool(np.allclose(rep.designs["deterministic"], rep.designs["robust"]))
-
-
-def _misses_text(row: dict[str, Any]) -> str:
-    if row["miss_altitude_m"] is None:
-        return "not flown"
-    return (f"{row['miss_altitude_m'] / 1e3:+.2f} km, {row['miss_speed_mps']:+.1f} m/s, "
-            f"{row['miss_flight_path_angle_deg']:+.2f} deg")
-
-
-def _tolerance_text(rep: Reproduction) -> str:
-    tol = rep.study.constraints.tolerances
-    return (f"|miss h| ≤ {tol.altitude_m:g} m, |miss V| ≤ {tol.speed_mps:g} m/s, "
-            f"|miss γ| ≤ {tol.flight_path_angle_deg:g} deg")
-
-
-def _target_text(config: Config) -> str:
-    target = config.target
-    return (f"h = {_km(config)}, V = {target.speed_mps:g} m/s, γ = "
-            f"{target.flight_path_angle_deg:g} deg ({target.velocity_frame})")
-
-
-def claims(rep: Reproduction, rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
-    """The paper's claims and what this run measured for each."""
-    by = {r["design"]: r for r in rows}
-    det, rob, basic = by["deterministic"], by["robust"], by["basic"]
-    km = _km(rep.config)
-    ratio = _ratio(det["altitude_std_km"], rob["altitude_std_km"])
-    dev_ratio = _ratio(det["mean_abs_altitude_dev_km"], rob["mean_abs_altitude_dev_km"])
-    same = _same_optima(rep)
-    infeasible = [r["design"] for r in rows if not r["feasible"]]
-    why_spread = (
-        "No design the optimisers evaluated meets the target within the tolerances"
-        + (" (the flight-path angle above all: eq. (2) ends at theta = 0 while the path still "
-           "climbs)" if _gamma_misses_everywhere(rep, rows) else "")
-        + ", so feasibility-first ranking follows the constraint violation and the objectives, "
-        "sigma_f included, barely steer the search"
-        + ("; here both optimisations ended on the same design" if same else "")
-        + ". " + _spread_reason(rep)
-    ) if not (det["feasible"] or rob["feasible"]) else _spread_reason(rep)
-    p_det, p_rob, p_basic = (PAPER_TABLE_3[n] for n in ("deterministic", "robust", "basic"))
-    flown = paper_design_table(rep)
-    flown_masses = ", ".join(f"{r['design']} {_fmt(r['final_mass_t'], '.2f')} t" for r in flown)
-    mass_why = ("With fixed propellant loads the final mass is the dry mass still attached "
-                "plus the propellant left at the end of flight. " + _paper_mass_reason(rep)
-                + f" Flown on this model the paper's own designs end with {flown_masses}."
-                + (" The two optima coincide here, so the strict ordering cannot hold."
-                   if same else ""))
-    more_mass_why = ""
-    if infeasible:
-        missing = "; ".join(f"{r['design']} {_misses_text(r)}" for r in rows
-                            if r["design"] in ("basic", "deterministic") and not r["feasible"])
-        if missing:
-            more_mass_why = (
-                "Caveat: " + ("both designs miss" if not (basic["feasible"] or det["feasible"])
-                              else "a design misses")
-                + f" the target (misses h, V, γ: {missing}; tolerances {_tolerance_text(rep)}), "
-                "so the extra mass is not extra mass delivered to the target orbit.")
-    return [
-        {
-            "claim": "The robust design cuts the spread of the final altitude by about an order "
-                     "of magnitude (mean deviation about "
-                     f"{p_det['mean_abs_altitude_dev_km']:g} km down to about "
-                     f"{p_rob['mean_abs_altitude_dev_km']:g} km).",
-            "measured": f"sigma(h_f) {_fmt(det['altitude_std_km'], '.2f')} km -> "
-                        f"{_fmt(rob['altitude_std_km'], '.2f')} km (x{ratio:.2f}); mean "
-                        f"|h_f - {km}| {_fmt(det['mean_abs_altitude_dev_km'], '.2f')} km -> "
-                        f"{_fmt(rob['mean_abs_altitude_dev_km'], '.2f')} km (x{dev_ratio:.2f}).",
-            "holds": bool(ratio >= 5.0),
-            "why": "" if ratio >= 5.0 else why_spread,
-        },
-        {
-            "claim": "The robust design's final mass lies between the basic and the "
-                     f"deterministic designs' (Table 3: {p_basic['final_mass_t']:g} < "
-                     f"{p_rob['final_mass_t']:g} < {p_det['final_mass_t']:g} t).",
-            "measured": f"basic {basic['final_mass_t']:.2f} t, robust {rob['final_mass_t']:.2f} "
-                        f"t, deterministic {det['final_mass_t']:.2f} t.",
-            "holds": bool(basic["final_mass_t"] < rob["final_mass_t"] < det["final_mass_t"]),
-            "why": mass_why,
-        },
-        {
-            "claim": "The deterministic optimum carries more mass than the basic pitch program.",
-            "measured": f"{det['final_mass_t']:.2f} t against {basic['final_mass_t']:.2f} t.",
-            "holds": bool(det["final_mass_t"] > basic["final_mass_t"]),
-            "why": more_mass_why,
-        },
-    ]
-
-
-def _gamma_misses_everywhere(rep: Reproduction, rows: list[dict[str, Any]]) -> bool:
-    tol = rep.study.constraints.tolerances.flight_path_angle_deg
-    return all(abs(r["miss_flight_path_angle_deg"]) > tol for r in rows)
-
-
-def _spread_reason(rep: Reproduction, lead: str = "The spread itself") -> str:
-    """What dominates the spread of h_f, from this run's Sobol indices where there are any."""
-    if rep.guided is None:
-        return f"{lead} comes from the uncertainties, whatever the design."
-    sobol = rep.guided.sensitivity["basic"]
-    name = sobol.dominant("altitude_m")
-    total = sobol.outputs["altitude_m"]["ST"][name]
-    text = (f"{lead} is dominated by the {name} error (Sobol total index "
-            f"{total:.2f} for h_f of the basic design)")
-    if "thrust" in name and rep.config.uncertainty.thrust_changes == "mass_flow":
-        text += (", which at fixed propellant loads and Isp moves the burnout times whatever "
-                 "the pitch program")
-    return text + " (docs/model.md)."
-
-
-def _last_engine_stop(config: Config, t1: float) -> float:
-    from robust_ascent.plan import last_engine_stop_s
-
-    return float(last_engine_stop_s(config, np.array([t1]))[0])
-
-
-def _paper_mass_reason(rep: Reproduction) -> str:
-    det = PAPER_TABLE_3["deterministic"]
-    stop = _last_engine_stop(rep.config, det["t1_s"])
-    if det["tf_s"] > stop:
-        return (f"Table 3's {det['final_mass_t']:g} t for tf = {det['tf_s']:g} s (after this "
-                f"vehicle's last engine stops, at {stop:.2f} s) cannot come from this "
-                "vehicle's propellant loads.")
-    return (f"Table 3's {det['final_mass_t']:g} t for tf = {det['tf_s']:g} s is what the "
-            "paper's vehicle kept; this vehicle's loads give the masses below.")
-
-
 # --- writing -----------------------------------------------------------------------------
 
 
@@ -309,13 +94,12 @@ def write_reproduction(rep: Reproduction, folder: Path, original_study: Any,
     (``--out``), for the repeat command the report prints; by default it is read from the
     run's command line."""
     tick = time.perf_counter()
-    rows = table_3(rep)
-    paper_rows = paper_design_table(rep)
-    checks = claims(rep, rows)
+    rows = rep.table3
+    paper_rows = rep.paper_table
+    checks = rep.all_claims
     guided_rows = None
     if rep.guided is not None:
-        guided_rows = guided_table(rep.guided)
-        checks = [*checks, guided_claim(guided_rows)]
+        guided_rows = rep.guided.table
         _write_guided(rep.guided, guided_rows, folder)
     _write_table(rows, rep.config, folder)
     _write_paper_design_table(paper_rows, rep.config, folder)
@@ -334,7 +118,7 @@ def write_reproduction(rep: Reproduction, folder: Path, original_study: Any,
 
 
 def _mean_dev_label(config: Config) -> str:
-    return f"mean abs(h_f - {_km(config)}) (km)"
+    return f"mean abs(h_f - {km_text(config)}) (km)"
 
 
 def table_columns(config: Config) -> list[tuple[str, str, str | None, str]]:
@@ -366,7 +150,7 @@ def _markdown_table(rows: list[dict[str, Any]], config: Config, aligned: bool = 
         cells = []
         for r in rows:
             value = r[key]
-            cells.append(("yes" if value else "no") if fmt == "" else _fmt(value, fmt))
+            cells.append(("yes" if value else "no") if fmt == "" else number_text(value, fmt))
             paper = r.get(paper_key) if paper_key else None
             cells.append("—" if paper is None else (f"about {paper:g}" if "dev" in key
                                                     else format(paper, fmt)))
@@ -384,18 +168,18 @@ def _paper_design_markdown(rows: list[dict[str, Any]], config: Config) -> str:
         ("tf (s)", lambda r: f"{r['tf_s']:.2f}"),
         ("theta1 (deg)", lambda r: f"{r['theta1_deg']:.2f}"),
         ("status on this model", lambda r: r["status"]),
-        ("final mass, this model (t)", lambda r: _fmt(r["final_mass_t"], ".2f")),
+        ("final mass, this model (t)", lambda r: number_text(r["final_mass_t"], ".2f")),
         ("final mass, Table 3 (t)", lambda r: f"{r['paper_final_mass_t']:.2f}"),
-        ("miss h (m)", lambda r: _fmt(r["miss_altitude_m"], "+.0f")),
-        ("miss V (m/s)", lambda r: _fmt(r["miss_speed_mps"], "+.1f")),
-        ("miss gamma (deg)", lambda r: _fmt(r["miss_flight_path_angle_deg"], "+.3f")),
-        ("sigma(h_f) (km)", lambda r: _fmt(r["altitude_std_km"], ".2f")),
+        ("miss h (m)", lambda r: number_text(r["miss_altitude_m"], "+.0f")),
+        ("miss V (m/s)", lambda r: number_text(r["miss_speed_mps"], "+.1f")),
+        ("miss gamma (deg)", lambda r: number_text(r["miss_flight_path_angle_deg"], "+.3f")),
+        ("sigma(h_f) (km)", lambda r: number_text(r["altitude_std_km"], ".2f")),
         (_mean_dev_label(config) + ", this model",
-         lambda r: _fmt(r["mean_abs_altitude_dev_km"], ".2f")),
+         lambda r: number_text(r["mean_abs_altitude_dev_km"], ".2f")),
         (_mean_dev_label(config) + ", paper",
          lambda r: "—" if r["paper_mean_abs_altitude_dev_km"] is None
          else f"about {r['paper_mean_abs_altitude_dev_km']:g}"),
-        ("sigma(V_f) (m/s)", lambda r: _fmt(r["speed_std_mps"], ".1f")),
+        ("sigma(V_f) (m/s)", lambda r: number_text(r["speed_std_mps"], ".1f")),
         ("feasible", lambda r: "yes" if r["feasible"] else "no"),
     ]
     for label, cell in entries:
@@ -445,7 +229,7 @@ def _dispersion_title(name: str, same: bool) -> str:
 def _design_lines(rep: Reproduction) -> list[tuple[str, Any, dict[str, Any]]]:
     """(legend label, nominal result, plot style) of every trajectory on Figures 11-15: this
     run's designs (one line where the optima coincide) and the paper's designs flown here."""
-    same = _same_optima(rep)
+    same = rep.optima_coincide
     lines: list[tuple[str, Any, dict[str, Any]]] = [
         ("basic", rep.nominal["basic"], {"color": "0.45", "ls": ":", "lw": 1.8})]
     if same:
@@ -489,7 +273,7 @@ def trajectory_figures(rep: Reproduction) -> dict[str, Any]:
     config = rep.config
     target = config.target
     word = FRAME_WORDS[target.velocity_frame]
-    goals = {"altitude_m": (target.altitude_m * 1e-3, f"target, {_km(config)}"),
+    goals = {"altitude_m": (target.altitude_m * 1e-3, f"target, {km_text(config)}"),
              "speed_mps": (target.speed_mps, f"target, {target.speed_mps:g} m/s"),
              "flight_path_angle_deg": (target.flight_path_angle_deg,
                                        f"target, γ = {target.flight_path_angle_deg:g} deg")}
@@ -532,7 +316,7 @@ def mass_figure(rep: Reproduction, rows: list[dict[str, Any]],
     import matplotlib.pyplot as plt
     from matplotlib.patches import Patch
 
-    same = _same_optima(rep)
+    same = rep.optima_coincide
     by = {r["design"]: r for r in rows}
     flown = {r["design"]: r for r in paper_rows}
     fig, ax = plt.subplots(figsize=(8, 4.8))
@@ -584,7 +368,7 @@ def _figures(rep: Reproduction, table: list[dict[str, Any]], paper_rows: list[di
 
     from robust_ascent.report.montecarlo import write_dispersion_figures
 
-    same = _same_optima(rep)
+    same = rep.optima_coincide
     for name, first in (("basic", None), ("deterministic", 6), ("robust", 8)):
         names: dict[str, str | None] = {
             "altitude": None if first is None
@@ -611,10 +395,10 @@ def figure_captions(rep: Reproduction, rows: list[dict[str, Any]]) -> dict[str, 
     target = config.target
     frame = target.velocity_frame
     word = FRAME_WORDS[frame]
-    same = _same_optima(rep)
+    same = rep.optima_coincide
     mc = rep.montecarlo["basic"]
     drawn = min(mc.samples, MAX_DRAWN_TRAJECTORIES)
-    km = _km(config)
+    km = km_text(config)
     speed = f"{target.speed_mps:g} m/s"
     by = {r["design"]: r for r in rows}
     captions = dict(FIGURES)
@@ -753,17 +537,17 @@ def _summary(rep: Reproduction, rows: list[dict[str, Any]], paper_rows: list[dic
     feasible_paper = [r["design"] for r in paper_rows if r["feasible"]]
     items.append(
         f"**Feasible designs** (all three misses within the study's tolerances, "
-        f"{_tolerance_text(rep)}; miss = achieved − target, target {_target_text(rep.config)}): "
+        f"{tolerance_text(rep)}; miss = achieved − target, target {target_text(rep.config)}): "
         + (f"{', '.join(feasible)} of this run's designs" if feasible
            else "**none** of this run's designs")
         + "; " + (f"{', '.join(feasible_paper)} of the paper's designs flown on this model."
                   if feasible_paper else "**none** of the paper's designs flown on this model.")
-        + " Misses h, V, γ: " + "; ".join(f"{r['design']} {_misses_text(r)}" for r in rows)
-        + " (this run); " + "; ".join(f"{r['design']} {_misses_text(r)}" for r in paper_rows)
+        + " Misses h, V, γ: " + "; ".join(f"{r['design']} {misses_text(r)}" for r in rows)
+        + " (this run); " + "; ".join(f"{r['design']} {misses_text(r)}" for r in paper_rows)
         + " (the paper's designs).")
     det, rob = rep.optimizations["deterministic"].best, rep.optimizations["robust"].best
     x = rep.designs["deterministic"]
-    if _same_optima(rep):
+    if rep.optima_coincide:
         text = (f"**The deterministic and robust optima coincide**: both optimisations ended on "
                 f"the same design (t1 = {x[0]:.2f} s, tf = {x[1]:.2f} s, theta1 = {x[2]:.2f} "
                 "deg), so every comparison of the two below (Table 3, Figures 6-15) compares a "
@@ -785,7 +569,8 @@ def _summary(rep: Reproduction, rows: list[dict[str, Any]], paper_rows: list[dic
         caveat = " (both designs miss the target)" if c["why"].startswith("Caveat") else ""
         items.append(f"The paper's claim \"{c['claim']}\" **{verdict}** here{caveat}. "
                      f"Measured: {c['measured']}")
-    masses = ", ".join(f"{r['design']} {_fmt(r['final_mass_t'], '.2f')} t" for r in paper_rows)
+    masses = ", ".join(f"{r['design']} {number_text(r['final_mass_t'], '.2f')} t"
+                       for r in paper_rows)
     printed = ", ".join(f"{r['paper_final_mass_t']:g} t" for r in paper_rows)
     items.append(
         f"The paper's own Table 3 designs flown on this model end with {masses} (Table 3: "
@@ -846,7 +631,8 @@ def _model_choices(rep: Reproduction, rows: list[dict[str, Any]],
         f"Propellant loads are fixed, so the basic design ends at "
         f"{by['basic']['final_mass_t']:.2f} t, not Table 3's "
         f"{PAPER_TABLE_3['basic']['final_mass_t']:g} t; flown on this model the paper's "
-        f"deterministic design ends at {_fmt(flown['deterministic']['final_mass_t'], '.2f')} t, "
+        "deterministic design ends at "
+        f"{number_text(flown['deterministic']['final_mass_t'], '.2f')} t, "
         f"not {PAPER_TABLE_3['deterministic']['final_mass_t']:g} t.",
     ]
     r = config.earth.radius_m + target.altitude_m
@@ -854,12 +640,12 @@ def _model_choices(rep: Reproduction, rows: list[dict[str, Any]],
     basic = rep.nominal["basic"]
     items.append(
         f"V_f = {target.speed_mps:g} m/s is read in the {FRAME_WORDS[target.velocity_frame]} "
-        f"frame (`mission.target.velocity_frame`); the circular orbital speed at {_km(config)} "
+        f"frame (`mission.target.velocity_frame`); the circular orbital speed at {km_text(config)} "
         f"is {circular:.0f} m/s (inertial). The basic design ends at "
         f"{float(basic.inertial_speed_mps[0]):.1f} m/s inertial, "
         f"{float(basic.speed_mps[0]):.1f} m/s Earth-relative.")
     tol = rep.study.constraints.tolerances.flight_path_angle_deg
-    if _gamma_misses_everywhere(rep, rows):
+    if gamma_misses_everywhere(rep, rows):
         angles = ", ".join(f"{r['design']} {r['miss_flight_path_angle_deg']:+.2f} deg"
                            for r in rows)
         items.append(
@@ -868,7 +654,7 @@ def _model_choices(rep: Reproduction, rows: list[dict[str, Any]],
             "while the path still climbs. The optimisers therefore minimise the constraint "
             "violation.")
     sigmas = {p.percent_is for p in config.uncertainty.parameters}
-    spread = _spread_reason(rep, "The spread of the final altitude")
+    spread = spread_reason(rep, "The spread of the final altitude")
     if sigmas == {"1sigma"}:
         spread += (" The uncertainties are read as 1-sigma errors; read as 3-sigma, each "
                    "factor's spread, and so nearly that of h_f, would shrink threefold for "
@@ -885,13 +671,13 @@ def _report_sections(rep: Reproduction, rows: list[dict[str, Any]],
     mc = rep.montecarlo["basic"]
     settings = rep.settings
     config = rep.config
-    same = _same_optima(rep)
+    same = rep.optima_coincide
     frame = config.target.velocity_frame
     table_caption = (
         f"Table 3: this run's designs beside the paper's. Units are in the first column. "
-        f"A miss is achieved − target (target {_target_text(config)}; speed and flight-path "
+        f"A miss is achieved − target (target {target_text(config)}; speed and flight-path "
         f"angle in the {frame} frame, the target's); feasible means every miss within "
-        f"{_tolerance_text(rep)}. sigma and the mean deviation are over {mc.samples} Monte "
+        f"{tolerance_text(rep)}. sigma and the mean deviation are over {mc.samples} Monte "
         f"Carlo samples ({mc.sampler}, seed {mc.seed}); the paper's columns give what its "
         "Table 3 prints (— where it prints nothing).")
     infeasible = [r["design"] for r in rows if not r["feasible"]]

@@ -10,7 +10,6 @@ design and of the reliability optimum.
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
 from functools import partial
 from typing import Any
 
@@ -19,21 +18,14 @@ from robust_ascent.guidance import with_law
 from robust_ascent.optimize import Study, optimize
 from robust_ascent.optimize.run import OptimizationResult
 from robust_ascent.optimize.study import Robust
-from robust_ascent.studies.montecarlo import MonteCarloResult, run_montecarlo
-from robust_ascent.studies.sensitivity import SensitivityResult, run_sensitivity
+from robust_ascent.studies.montecarlo import run_montecarlo
+from robust_ascent.studies.results import GUIDED_DESIGNS, GuidedStudy
+from robust_ascent.studies.sensitivity import run_sensitivity
+from robust_ascent.studies.tables import guided_table
+from robust_ascent.studies.verdicts import guided_claim
 
-GUIDED_DESIGNS = ("deterministic", "robust", "reliability")
-"""deterministic: max m_f; robust: eq. (15); reliability: max P(success) (all closed loop)."""
 SOBOL_SAMPLES = 1024
 QUICK_SOBOL_SAMPLES = 64
-
-
-@dataclass
-class GuidedStudy:
-    designs: dict[str, tuple[float, ...]]
-    optimizations: dict[str, OptimizationResult]
-    montecarlo: dict[str, MonteCarloResult]
-    sensitivity: dict[str, SensitivityResult]  # "basic" (paper's law), "reliability"
 
 
 def run_guided_study(
@@ -45,7 +37,9 @@ def run_guided_study(
     timed: Callable[[str, Callable[[], Any]], Any],
     advance: Callable[[str, int, int], None] | None = None,
 ) -> GuidedStudy:
-    """Optimise, disperse and analyse the closed-loop law as the paper did its own law."""
+    """Optimise, disperse and analyse the closed-loop law as the paper did its own law; the
+    result carries its table (studies.tables.guided_table) and its verdict
+    (studies.verdicts.guided_claim)."""
     guided = with_law(config, "closed-loop")
     reliability_study = study.model_copy(update={
         "robust": Robust(**{**study.robust.model_dump(), "objective": "success"})})
@@ -86,61 +80,8 @@ def run_guided_study(
                              lambda: run_sensitivity(guided, designs["reliability"],
                                                      samples=n_sobol, seed=seed)),
     }
-    return GuidedStudy(designs=designs, optimizations=optimizations, montecarlo=montecarlo,
-                       sensitivity=sensitivity)
-
-
-def guided_table(guided: GuidedStudy) -> list[dict[str, Any]]:
-    """One row per closed-loop design: mass, reliability, reserve, capability, spread."""
-    rows = []
-    for name in GUIDED_DESIGNS:
-        s = guided.montecarlo[name].summary
-        reserve = s["reserve"]
-        nominal = guided.montecarlo[name].nominal
-        rows.append({
-            "design": name,
-            "t1_s": guided.designs[name][0], "theta1_deg": guided.designs[name][1],
-            "final_mass_t": float(nominal.mass_kg[0]) / 1e3,
-            "success_fraction": s["success"]["fraction"],
-            "success_ci95": s["success"]["ci95"],
-            "propellant_left_mean_kg": reserve["mean_kg"],
-            "propellant_left_p00135_kg": reserve["p00135_kg"],
-            "fpr_kg": reserve["fpr_kg"], "fpr_is_lower_bound": reserve["fpr_is_lower_bound"],
-            "payload_capability_kg": s["payload_capability_kg"],
-            "altitude_std_reached_m": s["reached"]["altitude_m"]["std"],
-            "samples": s["samples"],
-        })
-    return rows
-
-
-def guided_claim(rows: list[dict[str, Any]]) -> dict[str, Any]:
-    """The paper's qualitative claim, read for a guided vehicle: the robust design gives up a
-    little mass for a much more reliable flight."""
-    by = {r["design"]: r for r in rows}
-    det, rel, rob = by["deterministic"], by["reliability"], by["robust"]
-    given_up = (det["final_mass_t"] - rel["final_mass_t"]) * 1e3
-    gained = rel["success_fraction"] - det["success_fraction"]
-    separated = rel["success_ci95"][0] > det["success_ci95"][1]
-    holds = given_up >= 0.0 and gained > 0.0 and separated
-    same = abs(det["t1_s"] - rob["t1_s"]) < 1e-9 and abs(det["theta1_deg"]
-                                                        - rob["theta1_deg"]) < 1e-9
-    return {
-        "claim": "On the closed-loop law the robust design gives up a little mass for a much "
-                 "more reliable flight.",
-        "measured": f"reliability optimum {rel['final_mass_t']:.2f} t against "
-                    f"{det['final_mass_t']:.2f} t ({given_up:+.0f} kg given up), P(success) "
-                    f"{rel['success_fraction']:.1%} against {det['success_fraction']:.1%} "
-                    f"({gained:+.1%}) over {det['samples']} samples; eq. (15)'s robust optimum "
-                    + ("is the deterministic one." if same else
-                       f"is t1 = {rob['t1_s']:.2f} s, theta1 = {rob['theta1_deg']:.2f} deg."),
-        "holds": bool(holds),
-        "why": "Guided flights that reach the target do so within centimetres, so eq. (15)'s "
-               "sigma_f term has almost nothing to trade; the probability of reaching orbit "
-               "does"
-               + (f": its optimum (t1 = {rel['t1_s']:.2f} s against {det['t1_s']:.2f} s) "
-                  "keeps the booster until it has burnt out also when its thrust is low."
-                  if holds else
-                  ", but at this run's settings the reliability optimum does not beat the "
-                  "deterministic one beyond the sampling noise (the intervals overlap; a "
-                  "--quick run has few samples per design)."),
-    }
+    guided_study = GuidedStudy(designs=designs, optimizations=optimizations,
+                               montecarlo=montecarlo, sensitivity=sensitivity)
+    guided_study.table = guided_table(guided_study)
+    guided_study.claim = guided_claim(guided_study.table)
+    return guided_study

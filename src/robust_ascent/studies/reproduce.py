@@ -9,7 +9,6 @@ import platform
 import sys
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -25,63 +24,18 @@ from robust_ascent.optimize import Study, optimize
 from robust_ascent.optimize.run import OptimizationResult
 from robust_ascent.optimize.study import Algorithm, Robust
 from robust_ascent.simulate import SimulationResult, simulate
-from robust_ascent.studies.guided import GuidedStudy, run_guided_study
+from robust_ascent.studies.guided import run_guided_study
 from robust_ascent.studies.montecarlo import MonteCarloResult, run_montecarlo
+from robust_ascent.studies.results import DESIGNS, PAPER_TABLE_3, Reproduction, Settings
+from robust_ascent.studies.tables import paper_design_table, table_3
+from robust_ascent.studies.verdicts import claims
 
 QUICK_ALGORITHM = {"population": 12, "generations": 6}
 QUICK_ROBUST_SAMPLES = 10
 QUICK_MC_SAMPLES = 200
 MAX_SAMPLES = 10_000_000
 
-PAPER_TABLE_3 = {
-    "basic": {"t1_s": 153.54, "tf_s": 365.49, "theta1_deg": 25.34, "final_mass_t": 162.0},
-    "deterministic": {"t1_s": 143.15, "tf_s": 379.84, "theta1_deg": 29.85,
-                      "final_mass_t": 177.5, "mean_abs_altitude_dev_km": 14.0},
-    "robust": {"t1_s": 170.0, "tf_s": 330.0, "theta1_deg": 23.27, "final_mass_t": 169.0,
-               "mean_abs_altitude_dev_km": 1.0},
-}
-DESIGNS = ("basic", "deterministic", "robust")
 WARMUP_STAGE = "numba warm-up (compile, or load the cached kernels)"
-
-
-@dataclass(frozen=True)
-class Settings:
-    """What a reproduction run needs besides the model; written to run.toml."""
-
-    samples: int = 1000
-    seed: int = 0
-    quick: bool = False
-
-
-@dataclass
-class Reproduction:
-    """Everything a reproduction run measured; ``report.reproduce`` writes it out.
-
-    ``paper_*`` hold the paper's own Table 3 designs (PAPER_TABLE_3) flown on this model under
-    the same Monte Carlo samples as the optimisers' designs; a design this configuration
-    cannot fly has no entry (``paper_errors`` says why). ``warmup_s`` is the first flights'
-    wall time (numba compiles the kernels or loads them from its cache), kept out of
-    ``stage_seconds``. ``command_line``, ``started_utc`` and ``versions`` say what was run.
-    """
-
-    config: Config
-    study: Study
-    settings: Settings
-    designs: dict[str, tuple[float, ...]]
-    nominal: dict[str, SimulationResult]
-    optimizations: dict[str, OptimizationResult]
-    montecarlo: dict[str, MonteCarloResult]
-    stage_seconds: dict[str, float] = field(default_factory=dict)
-    wall_time_s: float = 0.0
-    guided: GuidedStudy | None = None  # the closed-loop extension (studies.guided)
-    paper_designs: dict[str, tuple[float, ...]] = field(default_factory=dict)
-    paper_nominal: dict[str, SimulationResult] = field(default_factory=dict)
-    paper_montecarlo: dict[str, MonteCarloResult] = field(default_factory=dict)
-    paper_errors: dict[str, str] = field(default_factory=dict)
-    warmup_s: float = 0.0
-    command_line: tuple[str, ...] = ()
-    started_utc: str = ""
-    versions: dict[str, str] = field(default_factory=dict)
 
 
 def effective_study(study: Study, settings: Settings) -> Study:
@@ -124,7 +78,7 @@ def run_reproduction(
     command_line: Sequence[str] | None = None,
 ) -> Reproduction:
     """Fly the basic design, optimise (deterministic, robust), Monte Carlo all three; fly the
-    paper's Table 3 designs under the same samples.
+    paper's Table 3 designs under the same samples; draw the tables and the verdicts.
 
     ``stage(name)`` is called as each stage starts, ``advance(name, done, total)`` as it
     progresses (generations of an optimisation, samples of a Monte Carlo run).
@@ -220,13 +174,18 @@ def run_reproduction(
             paper_designs[name] = x
 
     timed("paper's Table 3 designs, nominal and Monte Carlo", fly_paper_designs)
-    return Reproduction(config=config, study=study, settings=settings, designs=designs,
-                        nominal=nominal, optimizations=optimizations, montecarlo=montecarlo,
-                        stage_seconds=seconds, wall_time_s=time.perf_counter() - begin,
-                        guided=guided, paper_designs=paper_designs, paper_nominal=paper_nominal,
-                        paper_montecarlo=paper_montecarlo, paper_errors=paper_errors,
-                        warmup_s=warmup_s, command_line=argv, started_utc=started,
-                        versions=library_versions())
+    rep = Reproduction(config=config, study=study, settings=settings, designs=designs,
+                       nominal=nominal, optimizations=optimizations, montecarlo=montecarlo,
+                       stage_seconds=seconds, guided=guided, paper_designs=paper_designs,
+                       paper_nominal=paper_nominal, paper_montecarlo=paper_montecarlo,
+                       paper_errors=paper_errors, warmup_s=warmup_s, command_line=argv,
+                       started_utc=started, versions=library_versions())
+    # the tables, then the verdicts that read them
+    rep.table3 = table_3(rep)
+    rep.paper_table = paper_design_table(rep)
+    rep.claims = claims(rep)
+    rep.wall_time_s = time.perf_counter() - begin
+    return rep
 
 
 def run_file_text(config: Config, study: Study, settings: Settings) -> str:
