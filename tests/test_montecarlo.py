@@ -10,7 +10,12 @@ import pytest
 from robust_ascent.cli import main
 from robust_ascent.config import default_config_text, parse_config
 from robust_ascent.errors import ConfigError
-from robust_ascent.studies.montecarlo import run_montecarlo, std_confidence_interval
+from robust_ascent.studies.montecarlo import (
+    MAX_DRAWN_TRAJECTORIES,
+    drawn_histories,
+    run_montecarlo,
+    std_confidence_interval,
+)
 
 from conftest import BASIC_DESIGN
 
@@ -177,6 +182,20 @@ def test_cli_json_shape(capsys):
         assert {"mean", "std", "mean_abs_dev_from_target", "p05", "p50", "p95", "min",
                 "max"} <= set(data[key])
     assert len(data["altitude_m"]["std_ci95"]) == 2
+
+
+def test_drawn_histories_are_the_runs_own_flights(config):
+    """The histories the dispersion figures draw end exactly where the run's samples and its
+    nominal flight ended (the same factors, flown again with histories)."""
+    mc = run_montecarlo(config, BASIC_DESIGN, samples=12, seed=3)
+    drawn = drawn_histories(mc, config, limit=5)
+    assert len(drawn.samples) == 5 and MAX_DRAWN_TRAJECTORIES == 200
+    for i, history in enumerate(drawn.samples):
+        last = {key: values[-1] for key, values in history.as_table().items()}
+        assert (last["time_s"], last["altitude_m"], last["mass_kg"]) == (
+            mc.result.time_s[i], mc.result.altitude_m[i], mc.result.mass_kg[i])
+    assert drawn.nominal.as_table()["altitude_m"][-1] == mc.nominal.altitude_m[0]
+    assert len(drawn_histories(mc, config).samples) == 12  # fewer samples than the limit
 
 
 def test_cli_out_writes_samples_summary_and_figures(tmp_path, capsys):

@@ -37,7 +37,7 @@ from robust_ascent.report.reproduce import (
     write_reproduction,
 )
 from robust_ascent.report.trajectory import history_table, write_history_csv
-from robust_ascent.studies.montecarlo import run_montecarlo
+from robust_ascent.studies.montecarlo import drawn_histories, run_montecarlo
 from robust_ascent.studies.reproduce import (
     DESIGNS,
     PAPER_TABLE_3,
@@ -273,7 +273,8 @@ def test_figures_plot_speed_in_the_target_frame(quick):
         float(rep.nominal["deterministic"].inertial_speed_mps[0]), rel=1e-9)
     gamma = trajectory_figures(rep)["fig15_flight_path_angle.png"].axes[0]
     assert "inertial" in gamma.get_ylabel()
-    figs = dispersion_figures(rep.montecarlo["deterministic"], rep.config, kinds=["speed"])
+    figs = dispersion_figures(rep.montecarlo["deterministic"], rep.config,
+                              rep.drawn["deterministic"], kinds=["speed"])
     ax = figs["speed"].axes[0]
     assert "inertial" in ax.get_ylabel()
     nominal = next(li for li in ax.get_lines() if li.get_label() == "nominal")
@@ -287,7 +288,8 @@ def test_relative_target_frame_is_plotted_relative(config):
 
     relative = _edited(config, edit)
     mc = run_montecarlo(relative, samples=8, seed=0)
-    ax = dispersion_figures(mc, relative, kinds=["speed"])["speed"].axes[0]
+    drawn = drawn_histories(mc, relative)
+    ax = dispersion_figures(mc, relative, drawn, kinds=["speed"])["speed"].axes[0]
     assert "Earth-relative" in ax.get_ylabel()
     nominal = next(li for li in ax.get_lines() if li.get_label() == "nominal")
     assert nominal.get_ydata()[-1] == pytest.approx(float(mc.nominal.speed_mps[0]), rel=1e-9)
@@ -295,7 +297,7 @@ def test_relative_target_frame_is_plotted_relative(config):
 
 def test_montecarlo_files_name_their_frames(tmp_path, config):
     mc = run_montecarlo(config, samples=8, seed=0)
-    write_montecarlo_outputs(mc, config, tmp_path)
+    write_montecarlo_outputs(mc, config, tmp_path, drawn_histories(mc, config))
     with np.load(tmp_path / "samples.npz") as data:
         names = set(data.files)
         assert str(data["velocity_frame"]) == "inertial"
@@ -337,7 +339,7 @@ def test_target_lines_are_drawn_and_labelled_from_the_config(which, request):
         assert np.allclose(line.get_ydata(), value), name
         assert label in _legend_texts(figures[name])
     for name in ("deterministic", "robust"):
-        figs = dispersion_figures(rep.montecarlo[name], rep.config)
+        figs = dispersion_figures(rep.montecarlo[name], rep.config, rep.drawn[name])
         assert np.allclose(_target_line(figs["altitude"].axes[0], f"target, {km:g} km")
                            .get_ydata(), km)
         assert np.allclose(_target_line(figs["speed"].axes[0], "target, ").get_ydata(),

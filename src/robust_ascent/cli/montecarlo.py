@@ -11,11 +11,11 @@ from rich.console import Console
 from rich.table import Table
 
 from robust_ascent.cli.common import ProgressBar, check_out, config_and_design, write_out
+from robust_ascent.report.montecarlo import write_montecarlo_outputs
+from robust_ascent.studies.montecarlo import drawn_histories, run_montecarlo
 
 
 def cmd_montecarlo(args: argparse.Namespace) -> None:
-    from robust_ascent.studies.montecarlo import run_montecarlo
-
     cfg, x = config_and_design(args)
     tolerances = None
     if args.study is not None:
@@ -32,9 +32,8 @@ def cmd_montecarlo(args: argparse.Namespace) -> None:
             payload_search=args.payload_search,
         )
     if args.out is not None:
-        from robust_ascent.report.montecarlo import write_montecarlo_outputs
-
-        write_out(args, lambda folder: write_montecarlo_outputs(mc, cfg, folder))
+        drawn = drawn_histories(mc, cfg)
+        write_out(args, lambda folder: write_montecarlo_outputs(mc, cfg, folder, drawn))
     if args.json:
         print(json.dumps(mc.summary, indent=2))
     else:

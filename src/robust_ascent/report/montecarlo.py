@@ -18,11 +18,8 @@ import numpy as np
 
 from robust_ascent.config.models import Config, Tolerances
 from robust_ascent.report.trajectory import FRAME_WORDS, in_target_frame
-from robust_ascent.simulate import TrajectoryHistory, simulate
-from robust_ascent.studies.montecarlo import MonteCarloResult, quantities
-from robust_ascent.uncertainty import dispersed_inputs
+from robust_ascent.studies.montecarlo import DrawnHistories, MonteCarloResult, quantities
 
-MAX_DRAWN_TRAJECTORIES = 200
 STAT_KEYS = ("mean", "std", "mean_abs_dev_from_target", "p05", "p50", "p95", "min", "max")
 SAMPLE_NAMES = {"speed_mps": "relative_speed_mps",
                 "flight_path_angle_deg": "relative_flight_path_angle_deg",
@@ -35,8 +32,11 @@ def summary_csv_name(name: str, frame: str) -> str:
     return f"{frame}_{name}" if name in ("speed_mps", "flight_path_angle_deg") else name
 
 
-def write_montecarlo_outputs(mc: MonteCarloResult, config: Config, folder: Path) -> None:
-    """Write every artifact of a run into ``folder`` (a scratch folder; see output_folder)."""
+def write_montecarlo_outputs(mc: MonteCarloResult, config: Config, folder: Path,
+                             drawn: DrawnHistories) -> None:
+    """Write every artifact of a run into ``folder`` (a scratch folder; see output_folder);
+    ``drawn`` are the histories its dispersion figures draw
+    (studies.montecarlo.drawn_histories)."""
     result = mc.result
     arrays: dict[str, Any] = {
         "factors": mc.factors,
@@ -84,17 +84,7 @@ def write_montecarlo_outputs(mc: MonteCarloResult, config: Config, folder: Path)
         writer.writerow(["samples_with_no_failure_for_probability", needed])
         if "payload_capability_kg" in mc.summary:
             writer.writerow(["payload_capability_kg", mc.summary["payload_capability_kg"]])
-    write_dispersion_figures(mc, config, folder)
-
-
-def _sample_histories(mc: MonteCarloResult, config: Config) -> tuple[TrajectoryHistory, ...]:
-    """Histories of the first samples, flown again with the same factors (identical runs)."""
-    n = min(mc.samples, MAX_DRAWN_TRAJECTORIES)
-    inputs = dispersed_inputs(config, mc.factors[:n])
-    again = simulate(config, np.repeat([mc.design], n, axis=0), elements=inputs.elements,
-                     aero_scale=inputs.aero_scale, history=True)
-    assert again.histories is not None
-    return again.histories
+    write_dispersion_figures(mc, config, folder, drawn)
 
 
 DEFAULT_FIGURE_NAMES: dict[str, str | None] = {
@@ -106,18 +96,19 @@ DEFAULT_FIGURE_NAMES: dict[str, str | None] = {
 
 
 def write_dispersion_figures(mc: MonteCarloResult, config: Config, folder: Path,
+                             drawn: DrawnHistories | None,
                              names: dict[str, str | None] | None = None,
                              title: str = "") -> None:
-    """Figures like the paper's 6-9: h(t) and V(t) of the samples over the nominal, and
-    histograms of the final altitude and speed. ``names`` picks the files (kind -> name;
-    None leaves that figure out)."""
-    import matplotlib
+    """Figures like the paper's 6-9: h(t) and V(t) of the ``drawn`` samples over the nominal,
+    and histograms of the final altitude and speed. ``names`` picks the files (kind -> name;
+    None leaves that figure out); without ``drawn`` only the histograms can be asked for."""
+    import matplotlib  # deferred: matplotlib is slow to import
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     chosen = {**DEFAULT_FIGURE_NAMES, **(names or {})}
-    figures = dispersion_figures(mc, config, title,
+    figures = dispersion_figures(mc, config, drawn, title,
                                  kinds=[k for k, name in chosen.items() if name is not None])
     for kind, fig in figures.items():
         name = chosen[kind]
@@ -126,11 +117,12 @@ def write_dispersion_figures(mc: MonteCarloResult, config: Config, folder: Path,
         plt.close(fig)
 
 
-def dispersion_figures(mc: MonteCarloResult, config: Config, title: str = "",
-                       kinds: list[str] | None = None) -> dict[str, Any]:
+def dispersion_figures(mc: MonteCarloResult, config: Config, drawn: DrawnHistories | None,
+                       title: str = "", kinds: list[str] | None = None) -> dict[str, Any]:
     """The matplotlib figures of ``write_dispersion_figures`` (kind -> Figure), not saved:
-    "altitude", "speed" (against time) and "altitude_histogram", "speed_histogram"."""
-    import matplotlib
+    "altitude", "speed" (against time, of the ``drawn`` histories) and "altitude_histogram",
+    "speed_histogram"."""
+    import matplotlib  # deferred: matplotlib is slow to import
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -148,25 +140,25 @@ def dispersion_figures(mc: MonteCarloResult, config: Config, title: str = "",
         ("speed", "speed_mps", f"{word} speed V [m/s]", 1.0),
     ) if kind in kinds]
     if timed:
-        histories = _sample_histories(mc, config)
-        nominal = simulate(config, [mc.design], history=True).histories
-        assert nominal is not None
-        drawn = len(histories)
+        if drawn is None:
+            raise ValueError(f"{', '.join(k for k, *_ in timed)} against time need the drawn "
+                             "histories (studies.montecarlo.drawn_histories)")
+        count = len(drawn.samples)
         what = {"altitude": "Altitude", "speed": f"{word.capitalize()} speed"}
         for kind, key, ylabel, scale in timed:
             fig, ax = plt.subplots(figsize=(7, 4.5))
-            for history in histories:
+            for history in drawn.samples:
                 table = in_target_frame(history, config)
                 ax.plot(table["time_s"], table[key] * scale, color="0.6", lw=0.5, alpha=0.5)
-            table = in_target_frame(nominal[0], config)
+            table = in_target_frame(drawn.nominal, config)
             ax.plot(table["time_s"], table[key] * scale, color="C3", lw=2, label="nominal")
-            if drawn:
-                ax.plot([], [], color="0.6", lw=0.8, label=f"{drawn} dispersed samples")
+            if count:
+                ax.plot([], [], color="0.6", lw=0.8, label=f"{count} dispersed samples")
             value, text = goals[key]
             ax.axhline(value, color="k", ls="--", lw=1, label=text)
             ax.set_xlabel("time since lift-off [s]")
             ax.set_ylabel(ylabel)
-            ax.set_title(f"{what[kind]} of {drawn} of {mc.samples} dispersed trajectories\n"
+            ax.set_title(f"{what[kind]} of {count} of {mc.samples} dispersed trajectories\n"
                          f"{label}", fontsize=9)
             ax.grid(alpha=0.3)
             ax.legend(fontsize=8)

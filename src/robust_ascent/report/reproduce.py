@@ -27,7 +27,7 @@ from typing import Any
 import numpy as np
 
 from robust_ascent.config.models import Config
-from robust_ascent.report.montecarlo import MAX_DRAWN_TRAJECTORIES
+from robust_ascent.report.montecarlo import write_dispersion_figures
 from robust_ascent.studies.phrasing import (
     km_text,
     misses_text,
@@ -366,8 +366,6 @@ def _figures(rep: Reproduction, table: list[dict[str, Any]], paper_rows: list[di
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from robust_ascent.report.montecarlo import write_dispersion_figures
-
     same = rep.optima_coincide
     for name, first in (("basic", None), ("deterministic", 6), ("robust", 8)):
         names: dict[str, str | None] = {
@@ -377,7 +375,8 @@ def _figures(rep: Reproduction, table: list[dict[str, Any]], paper_rows: list[di
             "altitude_histogram": f"histogram_altitude_{name}.png",
             "speed_histogram": f"histogram_speed_{name}.png",
         }
-        write_dispersion_figures(rep.montecarlo[name], rep.config, folder, names=names,
+        write_dispersion_figures(rep.montecarlo[name], rep.config, folder,
+                                 rep.drawn.get(name), names=names,
                                  title=_dispersion_title(name, same))
 
     fig = mass_figure(rep, table, paper_rows)
@@ -397,13 +396,13 @@ def figure_captions(rep: Reproduction, rows: list[dict[str, Any]]) -> dict[str, 
     word = FRAME_WORDS[frame]
     same = rep.optima_coincide
     mc = rep.montecarlo["basic"]
-    drawn = min(mc.samples, MAX_DRAWN_TRAJECTORIES)
     km = km_text(config)
     speed = f"{target.speed_mps:g} m/s"
     by = {r["design"]: r for r in rows}
     captions = dict(FIGURES)
 
     def dispersion(number: int, name: str, quantity: str, goal: str) -> str:
+        drawn = len(rep.drawn[name].samples)
         text = (f"Figure {number}: {quantity} of {drawn} of the {mc.samples} dispersed "
                 f"trajectories (grey) of the {_dispersion_title(name, same)}, its nominal "
                 f"trajectory (red) and the target, {goal} (dashed black line).")

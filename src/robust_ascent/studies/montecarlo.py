@@ -21,7 +21,13 @@ from robust_ascent.guidance import GuidanceLaw, law_of
 from robust_ascent.jsonable import strict_json
 from robust_ascent.physics.integrator import STATUS_OK
 from robust_ascent.plan import compile_plan, propellant_left_kg
-from robust_ascent.simulate import SimulationResult, run_kernel, simulate, terminal_result
+from robust_ascent.simulate import (
+    SimulationResult,
+    TrajectoryHistory,
+    run_kernel,
+    simulate,
+    terminal_result,
+)
 from robust_ascent.studies.reliability import (
     DEFAULT_CONFIDENCE,
     DEFAULT_PROBABILITY,
@@ -36,6 +42,8 @@ DEFAULT_CHUNK = 10_000
 MAX_SAMPLES = 20_000_000
 STOP_CHECK_EVERY = 1000
 PERCENTILES = (5, 50, 95)
+MAX_DRAWN_TRAJECTORIES = 200
+"""Sample trajectories a dispersion figure draws at most (the paper's Figures 6-9)."""
 
 
 @dataclass(frozen=True)
@@ -65,6 +73,29 @@ class MonteCarloResult:
     @property
     def failed(self) -> int:
         return int(np.count_nonzero(~self.result.ok))
+
+
+@dataclass(frozen=True)
+class DrawnHistories:
+    """Time histories of a Monte Carlo run, for figures like the paper's 6-9: the nominal
+    flight and the first samples (at most MAX_DRAWN_TRAJECTORIES), flown again with the run's
+    own factors."""
+
+    nominal: TrajectoryHistory
+    samples: tuple[TrajectoryHistory, ...]  # of samples 0, 1, ... of the run
+
+
+def drawn_histories(mc: MonteCarloResult, config: Config,
+                    limit: int = MAX_DRAWN_TRAJECTORIES) -> DrawnHistories:
+    """The nominal history and those of the first ``limit`` samples of ``mc`` (flown with
+    ``config``, the run's configuration, and the run's factors: the same flights)."""
+    n = min(mc.samples, limit)
+    inputs = dispersed_inputs(config, mc.factors[:n])
+    again = simulate(config, np.repeat([mc.design], n, axis=0), elements=inputs.elements,
+                     aero_scale=inputs.aero_scale, history=True)
+    nominal = simulate(config, [mc.design], history=True)
+    assert again.histories is not None and nominal.histories is not None
+    return DrawnHistories(nominal=nominal.histories[0], samples=again.histories)
 
 
 def fly_samples(config: Config, design: tuple[float, ...], factors: np.ndarray,

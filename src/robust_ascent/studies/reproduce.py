@@ -25,8 +25,19 @@ from robust_ascent.optimize.run import OptimizationResult
 from robust_ascent.optimize.study import Algorithm, Robust
 from robust_ascent.simulate import SimulationResult, simulate
 from robust_ascent.studies.guided import run_guided_study
-from robust_ascent.studies.montecarlo import MonteCarloResult, run_montecarlo
-from robust_ascent.studies.results import DESIGNS, PAPER_TABLE_3, Reproduction, Settings
+from robust_ascent.studies.montecarlo import (
+    DrawnHistories,
+    MonteCarloResult,
+    drawn_histories,
+    run_montecarlo,
+)
+from robust_ascent.studies.results import (
+    DESIGNS,
+    DRAWN_DESIGNS,
+    PAPER_TABLE_3,
+    Reproduction,
+    Settings,
+)
 from robust_ascent.studies.tables import paper_design_table, table_3
 from robust_ascent.studies.verdicts import claims
 
@@ -78,7 +89,8 @@ def run_reproduction(
     command_line: Sequence[str] | None = None,
 ) -> Reproduction:
     """Fly the basic design, optimise (deterministic, robust), Monte Carlo all three; fly the
-    paper's Table 3 designs under the same samples; draw the tables and the verdicts.
+    paper's Table 3 designs under the same samples; draw the tables and the verdicts. The
+    Monte Carlo stage of each of DRAWN_DESIGNS also flies the histories its figures draw.
 
     ``stage(name)`` is called as each stage starts, ``advance(name, done, total)`` as it
     progresses (generations of an optimisation, samples of a Monte Carlo run).
@@ -128,14 +140,22 @@ def run_reproduction(
 
         return lambda: optimize(config, study, mode, "ga", progress=on_generation)
 
+    drawn: dict[str, DrawnHistories] = {}
+
     def disperse(name: str, design: Sequence[float], label: str
                  ) -> Callable[[], MonteCarloResult]:
         def on_samples(done: int, total: int) -> None:
             if advance is not None:
                 advance(label, done, total)
 
-        return lambda: run_montecarlo(config, design, samples=samples,
-                                      seed=settings.seed, progress=on_samples)
+        def work() -> MonteCarloResult:
+            mc = run_montecarlo(config, design, samples=samples, seed=settings.seed,
+                                progress=on_samples)
+            if name in DRAWN_DESIGNS:  # the histories Figures 6-9 draw, in the same stage
+                drawn[name] = drawn_histories(mc, config)
+            return mc
+
+        return work
 
     for mode in ("deterministic", "robust"):
         result = timed(f"{mode} optimisation", optimise(mode))
@@ -178,7 +198,8 @@ def run_reproduction(
                        nominal=nominal, optimizations=optimizations, montecarlo=montecarlo,
                        stage_seconds=seconds, guided=guided, paper_designs=paper_designs,
                        paper_nominal=paper_nominal, paper_montecarlo=paper_montecarlo,
-                       paper_errors=paper_errors, warmup_s=warmup_s, command_line=argv,
+                       paper_errors=paper_errors, drawn=drawn, warmup_s=warmup_s,
+                       command_line=argv,
                        started_utc=started, versions=library_versions())
     # the tables, then the verdicts that read them
     rep.table3 = table_3(rep)

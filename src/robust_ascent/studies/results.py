@@ -16,7 +16,7 @@ from robust_ascent.config.models import Config
 from robust_ascent.optimize import Study
 from robust_ascent.optimize.run import OptimizationResult
 from robust_ascent.simulate import SimulationResult
-from robust_ascent.studies.montecarlo import MonteCarloResult
+from robust_ascent.studies.montecarlo import DrawnHistories, MonteCarloResult
 from robust_ascent.studies.sensitivity import SensitivityResult
 
 PAPER_TABLE_3 = {
@@ -28,6 +28,8 @@ PAPER_TABLE_3 = {
 }
 """The paper's Table 3 as it prints it: x = [t1, tf, theta1], final mass, mean deviation."""
 DESIGNS = ("basic", "deterministic", "robust")
+DRAWN_DESIGNS = ("deterministic", "robust")
+"""The designs whose dispersed trajectories are drawn against time (Figures 6-9)."""
 GUIDED_DESIGNS = ("deterministic", "robust", "reliability")
 """deterministic: max m_f; robust: eq. (15); reliability: max P(success) (all closed loop)."""
 
@@ -62,9 +64,10 @@ class Reproduction:
 
     ``paper_*`` hold the paper's own Table 3 designs (PAPER_TABLE_3) flown on this model under
     the same Monte Carlo samples as the optimisers' designs; a design this configuration
-    cannot fly has no entry (``paper_errors`` says why). ``warmup_s`` is the first flights'
-    wall time (numba compiles the kernels or loads them from its cache), kept out of
-    ``stage_seconds``.
+    cannot fly has no entry (``paper_errors`` says why). ``drawn`` holds the nominal and first
+    sample histories of each of DRAWN_DESIGNS (studies.montecarlo.drawn_histories).
+    ``warmup_s`` is the first flights' wall time (numba compiles the kernels or loads them
+    from its cache), kept out of ``stage_seconds``.
     ``command_line``, ``started_utc`` and ``versions`` say what was run. ``table3``,
     ``paper_table`` and ``claims`` are the rows of Table 3 and of the paper's designs and the
     verdicts on the paper's claims (studies.tables, studies.verdicts), drawn at the end of
@@ -85,6 +88,7 @@ class Reproduction:
     paper_nominal: dict[str, SimulationResult] = field(default_factory=dict)
     paper_montecarlo: dict[str, MonteCarloResult] = field(default_factory=dict)
     paper_errors: dict[str, str] = field(default_factory=dict)
+    drawn: dict[str, DrawnHistories] = field(default_factory=dict)
     warmup_s: float = 0.0
     command_line: tuple[str, ...] = ()
     started_utc: str = ""
