@@ -163,7 +163,7 @@ def test_overwrite_without_out_is_refused(capsys):
 
 
 def test_the_repeat_command_of_a_run_written_to_the_current_folder(tmp_path):
-    from robust_ascent.report.reproduce import repeat_command
+    from robust_ascent.report.prose import repeat_command
     from robust_ascent.studies.reproduce import Reproduction
 
     rep = Reproduction.__new__(Reproduction)

@@ -21,7 +21,7 @@ from typing import Any
 
 import pytest
 
-from robust_ascent.report.reproduce import FIGURES
+from robust_ascent.report.paper_figures import FIGURES
 from test_report_content import QuickReport, quick_reproduction
 
 CHROMIUM = shutil.which("chromium") or (

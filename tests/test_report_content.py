@@ -25,17 +25,17 @@ from robust_ascent import __version__, simulate
 from robust_ascent.cli import main
 from robust_ascent.config import Config, load_config
 from robust_ascent.optimize import Study
+from robust_ascent.report.document import inline_html
 from robust_ascent.report.montecarlo import dispersion_figures, write_montecarlo_outputs
 from robust_ascent.report.output import output_folder
-from robust_ascent.report.reproduce import (
+from robust_ascent.report.paper_figures import (
     FIGURES,
-    PAPER_TITLE,
     figure_captions,
-    inline_html,
     mass_figure,
     trajectory_figures,
-    write_reproduction,
 )
+from robust_ascent.report.prose import PAPER_TITLE
+from robust_ascent.report.reproduce import write_reproduction
 from robust_ascent.report.trajectory import history_table, write_history_csv
 from robust_ascent.studies.montecarlo import drawn_histories, run_montecarlo
 from robust_ascent.studies.reproduce import (
@@ -131,7 +131,7 @@ def _section(markdown: str, heading: str) -> str:
 
 
 def _captions(report: QuickReport) -> dict[str, str]:
-    return figure_captions(report.rep, report.rep.table3)
+    return figure_captions(report.rep)
 
 
 def _legend_texts(fig: Any) -> list[str]:
@@ -170,7 +170,7 @@ def test_coinciding_optima_are_said_in_summary_caption_figures_and_legends(quick
         assert "same design" in captions[name], name
     for name, fig in trajectory_figures(rep).items():
         assert "deterministic = robust optimum (same design)" in _legend_texts(fig), name
-    fig = mass_figure(rep, rep.table3, rep.paper_table)
+    fig = mass_figure(rep)
     assert "robust\n(= deterministic)" in [t.get_text() for t in fig.axes[0].get_xticklabels()]
 
 
@@ -363,7 +363,7 @@ def test_target_lines_are_drawn_and_labelled_from_the_config(which, request):
 def test_final_mass_figure_starts_at_zero_and_labels_its_bars(quick):
     rows = quick.rep.table3
     paper_rows = quick.rep.paper_table
-    fig = mass_figure(quick.rep, rows, paper_rows)
+    fig = mass_figure(quick.rep)
     ax = fig.axes[0]
     assert ax.get_ylim()[0] == 0.0
     assert ax.get_title()

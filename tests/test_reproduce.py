@@ -14,7 +14,7 @@ import matplotlib.image
 import pytest
 
 from robust_ascent.cli import main
-from robust_ascent.report.reproduce import FIGURES
+from robust_ascent.report.paper_figures import FIGURES
 
 
 @pytest.fixture(scope="module")

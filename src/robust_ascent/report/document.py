@@ -1,0 +1,227 @@
+"""The reproduction report as one list of sections, written twice: report.md (Markdown) and
+report.html (self-contained, the figures embedded).
+
+A section is (kind, content): "h1", "h2" and "p" take a line of Markdown, "ul" a list of
+items, "table_md" a Markdown table, "claims" the verdicts (studies.verdicts) and "figures"
+(file name, caption) pairs.
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+import io
+import re
+from pathlib import Path
+from typing import Any
+
+from robust_ascent.report.paper_figures import figure_captions
+from robust_ascent.report.paper_tables import (
+    PAPER_DESIGN_TABLE,
+    guided_markdown,
+    paper_design_markdown,
+    table3_markdown,
+)
+from robust_ascent.report.prose import (
+    GUIDED_TEXT,
+    PAPER_CITATION,
+    model_choices,
+    run_items,
+    sobol_text,
+    summary_items,
+    title,
+    uncertainty_text,
+    wall_time_table,
+)
+from robust_ascent.studies.phrasing import target_text, tolerance_text
+from robust_ascent.studies.results import Reproduction
+
+
+def report_sections(rep: Reproduction, destination: str | Path | None = None,
+                    written_s: float = 0.0) -> list[tuple[str, Any]]:
+    """The report's sections in order. ``destination`` is where the run's folder will be
+    (for the repeat command), ``written_s`` the time (s) taken to write its files."""
+    rows, paper_rows = rep.table3, rep.paper_table
+    s = rep.study
+    mc = rep.montecarlo["basic"]
+    settings = rep.settings
+    config = rep.config
+    same = rep.optima_coincide
+    frame = config.target.velocity_frame
+    table_caption = (
+        f"Table 3: this run's designs beside the paper's. Units are in the first column. "
+        f"A miss is achieved − target (target {target_text(config)}; speed and flight-path "
+        f"angle in the {frame} frame, the target's); feasible means every miss within "
+        f"{tolerance_text(rep)}. sigma and the mean deviation are over {mc.samples} Monte "
+        f"Carlo samples ({mc.sampler}, seed {mc.seed}); the paper's columns give what its "
+        "Table 3 prints (— where it prints nothing).")
+    infeasible = [r["design"] for r in rows if not r["feasible"]]
+    if same:
+        table_caption += (" The deterministic and robust optima coincide in this run (the same "
+                          "design), so their columns are identical"
+                          + ("; neither meets the target." if {"deterministic", "robust"}
+                             <= set(infeasible) else "."))
+    if infeasible:
+        table_caption += (f" Not feasible: {', '.join(infeasible)}; a larger final mass of a "
+                          "design that misses the target is not more mass in orbit.")
+    paper_caption = (
+        "The paper's own Table 3 designs (x = [t1, tf, theta1] as printed) flown on this "
+        f"model, nominal and under the same {mc.samples} Monte Carlo samples as the designs "
+        "above; miss = achieved − target as in Table 3. Beside Table 3's printed values these "
+        "columns show what the model changes; beside this run's optima, what the optimisers "
+        f"change. Also in {PAPER_DESIGN_TABLE}.md, .csv and .json.")
+    sections: list[tuple[str, Any]] = [
+        ("h1", title(rep)),
+        ("p", f"This report reproduces the study of {PAPER_CITATION} on robust-ascent's model "
+              "of its vehicle: the basic pitch program, the deterministic optimum (maximum "
+              "final mass) and the robust optimum (eq. 15), each flown under the same Monte "
+              "Carlo samples of the configured uncertainties (the paper's Table 1 by default), "
+              "and the paper's own Table 3 designs flown on the same model and samples."),
+        ("h2", "Summary"),
+        ("ul", summary_items(rep)),
+        ("h2", "What was run"),
+        ("ul", run_items(rep, destination)),
+        ("h2", "Settings"),
+        ("ul", [
+            f"GA: binary, population {s.algorithm.population}, {s.algorithm.generations} "
+            f"generations, crossover {s.algorithm.crossover_probability}, mutation "
+            f"{s.algorithm.mutation_probability}, seed {s.seed}"
+            + (" (--quick reduction)" if settings.quick else ""),
+            f"robust objective k1/m_f + k2 sigma_f with k1 = {s.robust.k1:g}, "
+            f"k2 = {s.robust.k2:g} (m_f in t, sigma_f in m), {s.robust.samples} common samples "
+            "per design",
+            f"constraints: {s.constraints.handling}, tolerances "
+            f"{s.constraints.tolerances.altitude_m:g} m, {s.constraints.tolerances.speed_mps:g} "
+            f"m/s, {s.constraints.tolerances.flight_path_angle_deg:g} deg; velocity target "
+            f"{frame}",
+            f"Monte Carlo: {mc.samples} samples ({mc.sampler}, seed {mc.seed}) for every design, "
+            f"the paper's designs included; uncertainties: {uncertainty_text(config)}",
+        ]),
+        ("p", "Wall time per stage (the numba warm-up, the first flights that compile the "
+              "kernels or load them from numba's cache, is measured apart):"),
+        ("table_md", wall_time_table(rep, written_s)),
+        ("h2", "Table 3"),
+        ("p", table_caption),
+        ("table_md", table3_markdown(rows, config, aligned=True)),
+        ("h2", "The paper's designs flown on this model"),
+        ("p", paper_caption),
+        ("table_md", paper_design_markdown(paper_rows, config)),
+        ("h2", "The paper's claims against this run"),
+        ("claims", rep.all_claims),
+        ("h2", "Figures"),
+        ("figures", [(name, caption) for name, caption in figure_captions(rep).items()
+                     if rep.guided is not None or not name.startswith(("fig16", "fig17"))]),
+        ("h2", "Model choices and why results differ"),
+        ("ul", model_choices(rep)),
+    ]
+    if rep.guided is not None:
+        at = next(i for i, (kind, _) in enumerate(sections) if kind == "figures") - 1
+        sections[at:at] = [("h2", "Beyond the paper: guidance that reaches orbit"),
+                           ("p", GUIDED_TEXT), ("table_md", guided_markdown(rep.guided.table)),
+                           ("p", sobol_text(rep.guided))]
+    return sections
+
+
+def _plain(text: str) -> str:
+    """Markdown-ish text without its marks (for alt texts)."""
+    return text.replace("**", "").replace("`", "")
+
+
+def markdown(sections: list[tuple[str, Any]]) -> str:
+    out = []
+    for kind, content in sections:
+        if kind == "h1":
+            out.append(f"# {content}\n")
+        elif kind == "h2":
+            out.append(f"## {content}\n")
+        elif kind == "p":
+            out.append(f"{content}\n")
+        elif kind == "ul":
+            out.append("\n".join(f"- {item}" for item in content) + "\n")
+        elif kind == "table_md":
+            out.append(content + "\n")
+        elif kind == "claims":
+            for c in content:
+                verdict = "holds" if c["holds"] else "does not hold"
+                out.append(f"- **{c['claim']}** Measured: {c['measured']} This claim "
+                           f"**{verdict}**. {c['why']}".rstrip())
+            out.append("")
+        elif kind == "figures":
+            out.append("\n".join(f"![{_plain(caption)}]({name})\n\n*{caption}*\n"
+                                 for name, caption in content))
+    return "\n".join(out)
+
+
+_CODE = re.compile(r"`([^`]+)`")
+_BOLD = re.compile(r"\*\*(.+?)\*\*")
+
+
+def inline_html(text: str) -> str:
+    """Markdown-ish inline text as HTML: escaped first, then `x` as <code> and **x** as <b>."""
+    escaped = html.escape(text, quote=False)
+    return _BOLD.sub(r"<b>\1</b>", _CODE.sub(r"<code>\1</code>", escaped))
+
+
+STYLE = (
+    "body{font-family:sans-serif;max-width:60em;margin:2em auto;padding:0 1em;"
+    "line-height:1.4}"
+    ".table-scroll{overflow-x:auto;max-width:100%;margin:1em 0}"
+    "table{border-collapse:collapse}td,th{border:1px solid #ccc;padding:.2em .5em;"
+    "text-align:right;white-space:nowrap}"
+    "th:first-child,td:first-child{text-align:left;white-space:normal;min-width:8em}"
+    "code{background:#f3f3f3;padding:0 .2em;overflow-wrap:anywhere}"
+    "img{max-width:100%;height:auto}figure{margin:1.5em 0}"
+    "figcaption{font-size:.9em;color:#333}tbody th{font-weight:normal}"
+)
+
+
+def page_html(sections: list[tuple[str, Any]], folder: Path, title: str) -> str:
+    body = []
+    for kind, content in sections:
+        if kind in ("h1", "h2"):
+            body.append(f"<{kind}>{inline_html(content)}</{kind}>")
+        elif kind == "p":
+            body.append(f"<p>{inline_html(content)}</p>")
+        elif kind == "ul":
+            body.append("<ul>" + "".join(f"<li>{inline_html(i)}</li>" for i in content)
+                        + "</ul>")
+        elif kind == "table_md":
+            body.append(_html_markdown_table(content))
+        elif kind == "claims":
+            items = []
+            for c in content:
+                verdict = "holds" if c["holds"] else "does not hold"
+                items.append(f"<li><b>{inline_html(c['claim'])}</b> Measured: "
+                             f"{inline_html(c['measured'])} This claim <b>{verdict}</b>. "
+                             f"{inline_html(c['why'])}</li>")
+            body.append("<ul>" + "".join(items) + "</ul>")
+        elif kind == "figures":
+            for name, caption in content:
+                path = folder / name
+                if not path.exists():
+                    continue
+                data = base64.b64encode(path.read_bytes()).decode()
+                body.append(f'<figure><img alt="{html.escape(_plain(caption))}" '
+                            f'src="data:image/png;base64,{data}"><figcaption>'
+                            f"{inline_html(caption)}</figcaption></figure>")
+    return ("<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'>"
+            "<meta name='viewport' content='width=device-width, initial-scale=1'>"
+            f"<title>{html.escape(title)}</title><style>{STYLE}</style></head><body>"
+            + "\n".join(body) + "</body></html>\n")
+
+
+def _html_markdown_table(text: str) -> str:
+    """A Markdown table (header, rule, rows) as HTML, in a horizontally scrolling box."""
+    buffer = io.StringIO()
+    lines = text.splitlines()
+    header = [c.strip() for c in lines[0].strip("|").split("|")]
+    buffer.write("<div class='table-scroll'><table><thead><tr>"
+                 + "".join(f"<th scope='col'>{inline_html(h)}</th>" for h in header)
+                 + "</tr></thead><tbody>")
+    for line in lines[2:]:
+        cells = [c.strip() for c in line.strip("|").split("|")]
+        buffer.write("<tr>" + "".join(
+            (f"<th scope='row'>{inline_html(c)}</th>" if i == 0 else
+             f"<td>{inline_html(c)}</td>") for i, c in enumerate(cells)) + "</tr>")
+    buffer.write("</tbody></table></div>")
+    return buffer.getvalue()
