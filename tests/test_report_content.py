@@ -9,6 +9,7 @@ test_report_browser.py); one more for a modified vehicle and target.
 
 from __future__ import annotations
 
+import base64
 import csv
 import html
 import json
@@ -25,7 +26,7 @@ from robust_ascent import __version__, simulate
 from robust_ascent.cli import main
 from robust_ascent.config import Config, load_config
 from robust_ascent.optimize import Study
-from robust_ascent.report.document import inline_html
+from robust_ascent.report.document import markdown, markdown_html
 from robust_ascent.report.montecarlo import dispersion_figures, write_montecarlo_outputs
 from robust_ascent.report.output import output_folder
 from robust_ascent.report.paper_figures import (
@@ -458,9 +459,32 @@ def test_tables_are_readable_and_state_the_sign_of_a_miss(quick):
     assert "<code>ascent reproduce --from" in text or "<code>ascent reproduce" in text
 
 
-def test_inline_markdown_becomes_escaped_html():
-    assert inline_html("run `a <b>` and **c & d**") == (
-        "run <code>a &lt;b&gt;</code> and <b>c &amp; d</b>")
+def test_inline_markdown_becomes_escaped_html(tmp_path):
+    assert markdown_html("run `a <b>` and **c & d** <i>e</i>", tmp_path) == (
+        "<p>run <code>a &lt;b&gt;</code> and <strong>c &amp; d</strong> "
+        "&lt;i&gt;e&lt;/i&gt;</p>\n")
+
+
+def test_html_tables_scroll_with_row_headers_and_figures_embed_or_drop(tmp_path):
+    """Tables in the scrolling box with row headers; a figure becomes <figure> with its
+    caption and the PNG as a data URI; a figure whose PNG is missing is left out."""
+    png = b"\x89PNG\r\n\x1a\n not decoded here"  # test_report_browser decodes the real ones
+    (tmp_path / "here.png").write_bytes(png)
+    text = markdown([("table_md", "| quantity | a |\n|:---|---:|\n| t1 (s) | 1.00 |"),
+                     ("figures", [("here.png", "Figure 1: **here** & `now`"),
+                                  ("gone.png", "Figure 2: missing")])])
+    page = markdown_html(text, tmp_path)
+    assert page.startswith("<div class='table-scroll'><table>")
+    assert "</table></div>" in page
+    assert re.search(r'<th [^>]*scope="row"[^>]*>t1 \(s\)</th>', page)
+    assert re.search(r'<th [^>]*scope="col"[^>]*>quantity</th>', page)
+    data = base64.b64encode(png).decode()
+    assert (f'<figure><img src="data:image/png;base64,{data}" alt="Figure 1: here &amp; now"'
+            in page)
+    assert ("<figcaption>Figure 1: <strong>here</strong> &amp; <code>now</code></figcaption>"
+            in page)
+    assert page.count("<figure>") == 1 and "gone.png" not in page and "Figure 2" not in page
+    assert "](here.png)" in text and "](gone.png)" in text  # report.md keeps both
 
 
 # 9. Figure 13: the booster carried from its burnout to t1

@@ -3,17 +3,23 @@ report.html (self-contained, the figures embedded).
 
 A section is (kind, content): "h1", "h2" and "p" take a line of Markdown, "ul" a list of
 items, "table_md" a Markdown table, "claims" the verdicts (studies.verdicts) and "figures"
-(file name, caption) pairs.
+(file name, caption) pairs. The Markdown is built once; report.html is that Markdown
+rendered by markdown-it-py (CommonMark with tables), its figures embedded as data URIs.
 """
 
 from __future__ import annotations
 
 import base64
 import html
-import io
-import re
+from collections.abc import MutableMapping, Sequence
 from pathlib import Path
 from typing import Any
+
+from markdown_it import MarkdownIt
+from markdown_it.renderer import RendererHTML
+from markdown_it.rules_core import StateCore
+from markdown_it.token import Token
+from markdown_it.utils import OptionsDict
 
 from robust_ascent.report.paper_figures import figure_captions
 from robust_ascent.report.paper_tables import (
@@ -128,6 +134,8 @@ def _plain(text: str) -> str:
 
 
 def markdown(sections: list[tuple[str, Any]]) -> str:
+    """report.md: the sections as Markdown (a figure is its image, then its caption in
+    italics; page_html renders it as a figure)."""
     out = []
     for kind, content in sections:
         if kind == "h1":
@@ -152,16 +160,6 @@ def markdown(sections: list[tuple[str, Any]]) -> str:
     return "\n".join(out)
 
 
-_CODE = re.compile(r"`([^`]+)`")
-_BOLD = re.compile(r"\*\*(.+?)\*\*")
-
-
-def inline_html(text: str) -> str:
-    """Markdown-ish inline text as HTML: escaped first, then `x` as <code> and **x** as <b>."""
-    escaped = html.escape(text, quote=False)
-    return _BOLD.sub(r"<b>\1</b>", _CODE.sub(r"<code>\1</code>", escaped))
-
-
 STYLE = (
     "body{font-family:sans-serif;max-width:60em;margin:2em auto;padding:0 1em;"
     "line-height:1.4}"
@@ -173,55 +171,111 @@ STYLE = (
     "img{max-width:100%;height:auto}figure{margin:1.5em 0}"
     "figcaption{font-size:.9em;color:#333}tbody th{font-weight:normal}"
 )
+"""The page's style sheet: tables scroll sideways in their box, labels left, numbers right."""
+
+_FIGURE = ("paragraph_open", "inline", "paragraph_close", "paragraph_open", "inline",
+           "paragraph_close")
 
 
-def page_html(sections: list[tuple[str, Any]], folder: Path, title: str) -> str:
-    body = []
-    for kind, content in sections:
-        if kind in ("h1", "h2"):
-            body.append(f"<{kind}>{inline_html(content)}</{kind}>")
-        elif kind == "p":
-            body.append(f"<p>{inline_html(content)}</p>")
-        elif kind == "ul":
-            body.append("<ul>" + "".join(f"<li>{inline_html(i)}</li>" for i in content)
-                        + "</ul>")
-        elif kind == "table_md":
-            body.append(_html_markdown_table(content))
-        elif kind == "claims":
-            items = []
-            for c in content:
-                verdict = "holds" if c["holds"] else "does not hold"
-                items.append(f"<li><b>{inline_html(c['claim'])}</b> Measured: "
-                             f"{inline_html(c['measured'])} This claim <b>{verdict}</b>. "
-                             f"{inline_html(c['why'])}</li>")
-            body.append("<ul>" + "".join(items) + "</ul>")
-        elif kind == "figures":
-            for name, caption in content:
-                path = folder / name
-                if not path.exists():
-                    continue
-                data = base64.b64encode(path.read_bytes()).decode()
-                body.append(f'<figure><img alt="{html.escape(_plain(caption))}" '
-                            f'src="data:image/png;base64,{data}"><figcaption>'
-                            f"{inline_html(caption)}</figcaption></figure>")
+def _figure_at(tokens: Sequence[Token], i: int) -> tuple[Token, Token] | None:
+    """(image, caption) inline tokens where a figure as ``markdown`` writes it starts at
+    ``tokens[i]``: a paragraph that is one image, then one that is all emphasis."""
+    if tuple(t.type for t in tokens[i:i + 6]) != _FIGURE:
+        return None
+    image, caption = tokens[i + 1], tokens[i + 4]
+    kinds = [t.type for t in caption.children or []]
+    if [t.type for t in image.children or []] != ["image"] or kinds[:1] != ["em_open"] \
+            or kinds[-1:] != ["em_close"]:
+        return None
+    return image, caption
+
+
+def _figures(state: StateCore) -> None:
+    """Each figure becomes <figure><img><figcaption>caption</figcaption></figure>; a figure
+    whose file is not in the folder (``env["folder"]``) is left out."""
+    folder: Path = state.env["folder"]
+    tokens, kept = state.tokens, []
+    i = 0
+    while i < len(tokens):
+        found = _figure_at(tokens, i)
+        if found is None:
+            kept.append(tokens[i])
+            i += 1
+            continue
+        image, caption = found
+        assert image.children is not None and caption.children is not None
+        if (folder / str(image.children[0].attrGet("src"))).is_file():
+            caption.children = caption.children[1:-1]  # the caption without its emphasis
+            kept += [Token("figure_open", "figure", 1, block=True), image,
+                     Token("figcaption_open", "figcaption", 1, block=True), caption,
+                     Token("figcaption_close", "figcaption", -1, block=True),
+                     Token("figure_close", "figure", -1, block=True)]
+        i += len(_FIGURE)
+    state.tokens = kept
+
+
+def _row_headers(state: StateCore) -> None:
+    """Header cells say what they head: scope col in a table's head, and the first cell of
+    each body row becomes its row header (<th scope="row">)."""
+    body = first = False
+    for token in state.tokens:
+        if token.type in ("tbody_open", "tbody_close"):
+            body = token.type == "tbody_open"
+        elif token.type == "tr_open":
+            first = True
+        elif token.type == "th_open":
+            token.attrSet("scope", "col")
+        elif body and first and token.type in ("td_open", "td_close"):
+            token.type, token.tag = token.type.replace("td", "th"), "th"
+            if token.nesting == 1:
+                token.attrSet("scope", "row")
+            else:
+                first = False
+
+# renderer rules: (renderer, tokens, index, options, env) -> HTML
+
+
+def _table_open(self: RendererHTML, tokens: Sequence[Token], idx: int, options: OptionsDict,
+                env: MutableMapping[str, Any]) -> str:
+    return "<div class='table-scroll'>" + self.renderToken(tokens, idx, options, env)
+
+
+def _table_close(self: RendererHTML, tokens: Sequence[Token], idx: int, options: OptionsDict,
+                 env: MutableMapping[str, Any]) -> str:
+    return self.renderToken(tokens, idx, options, env).rstrip("\n") + "</div>\n"
+
+
+def _image(self: RendererHTML, tokens: Sequence[Token], idx: int, options: OptionsDict,
+           env: MutableMapping[str, Any]) -> str:
+    """An image of a file in the folder, embedded as a data URI (the page stands alone)."""
+    token = tokens[idx]
+    path = env["folder"] / str(token.attrGet("src"))
+    if path.is_file():
+        data = base64.b64encode(path.read_bytes()).decode()
+        token.attrSet("src", f"data:image/{path.suffix.lstrip('.').lower()};base64,{data}")
+    return self.image(tokens, idx, options, env)
+
+
+def _parser() -> MarkdownIt:
+    """CommonMark with tables; raw HTML in the text is escaped, not passed through."""
+    parser = MarkdownIt("commonmark", {"html": False}).enable("table")
+    parser.core.ruler.push("figures", _figures)
+    parser.core.ruler.push("row_headers", _row_headers)
+    parser.add_render_rule("table_open", _table_open)
+    parser.add_render_rule("table_close", _table_close)
+    parser.add_render_rule("image", _image)
+    return parser
+
+
+def markdown_html(text: str, folder: Path) -> str:
+    """Markdown as HTML (markdown-it-py): tables in a horizontally scrolling box with row
+    headers, figures with captions, the images of ``folder`` embedded."""
+    return _parser().render(text, {"folder": folder})
+
+
+def page_html(text: str, folder: Path, title: str) -> str:
+    """report.html: the Markdown ``text`` (report.md) as one self-contained page."""
     return ("<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'>"
             "<meta name='viewport' content='width=device-width, initial-scale=1'>"
-            f"<title>{html.escape(title)}</title><style>{STYLE}</style></head><body>"
-            + "\n".join(body) + "</body></html>\n")
-
-
-def _html_markdown_table(text: str) -> str:
-    """A Markdown table (header, rule, rows) as HTML, in a horizontally scrolling box."""
-    buffer = io.StringIO()
-    lines = text.splitlines()
-    header = [c.strip() for c in lines[0].strip("|").split("|")]
-    buffer.write("<div class='table-scroll'><table><thead><tr>"
-                 + "".join(f"<th scope='col'>{inline_html(h)}</th>" for h in header)
-                 + "</tr></thead><tbody>")
-    for line in lines[2:]:
-        cells = [c.strip() for c in line.strip("|").split("|")]
-        buffer.write("<tr>" + "".join(
-            (f"<th scope='row'>{inline_html(c)}</th>" if i == 0 else
-             f"<td>{inline_html(c)}</td>") for i, c in enumerate(cells)) + "</tr>")
-    buffer.write("</tbody></table></div>")
-    return buffer.getvalue()
+            f"<title>{html.escape(title)}</title><style>{STYLE}</style></head><body>\n"
+            + markdown_html(text, folder) + "</body></html>\n")

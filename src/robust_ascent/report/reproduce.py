@@ -40,6 +40,6 @@ def write_reproduction(rep: Reproduction, folder: Path, original_study: Any,
     write_figures(rep, folder)
     (folder / "run.toml").write_text(run_file_text(rep.config, original_study, rep.settings))
     written_s = time.perf_counter() - tick
-    sections = report_sections(rep, destination, written_s)
-    (folder / "report.md").write_text(markdown(sections))
-    (folder / "report.html").write_text(page_html(sections, folder, title(rep)))
+    text = markdown(report_sections(rep, destination, written_s))
+    (folder / "report.md").write_text(text)
+    (folder / "report.html").write_text(page_html(text, folder, title(rep)))
