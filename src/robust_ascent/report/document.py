@@ -232,6 +232,7 @@ def _row_headers(state: StateCore) -> None:
             else:
                 first = False
 
+
 # renderer rules: (renderer, tokens, index, options, env) -> HTML
 
 
@@ -273,9 +274,9 @@ def markdown_html(text: str, folder: Path) -> str:
     return _parser().render(text, {"folder": folder})
 
 
-def page_html(text: str, folder: Path, title: str) -> str:
+def page_html(text: str, folder: Path, page_title: str) -> str:
     """report.html: the Markdown ``text`` (report.md) as one self-contained page."""
     return ("<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'>"
             "<meta name='viewport' content='width=device-width, initial-scale=1'>"
-            f"<title>{html.escape(title)}</title><style>{STYLE}</style></head><body>\n"
+            f"<title>{html.escape(page_title)}</title><style>{STYLE}</style></head><body>\n"
             + markdown_html(text, folder) + "</body></html>\n")

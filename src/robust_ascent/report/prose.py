@@ -36,10 +36,10 @@ PAPER_CITATION = (f"\"{PAPER_TITLE}\", Journal of Aerospace Technology and Manag
 
 def title(rep: Reproduction) -> str:
     """The report's title; a --quick run says it is not the paper's settings."""
-    title = "Robust optimum ascent trajectory: reproduction of the paper's study"
+    text = "Robust optimum ascent trajectory: reproduction of the paper's study"
     if rep.settings.quick:
-        title += " (quick run: not the paper's settings)"
-    return title
+        text += " (quick run: not the paper's settings)"
+    return text
 
 
 def out_folder(command_line: Sequence[str]) -> str | None:
