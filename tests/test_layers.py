@@ -41,8 +41,10 @@ DEFERRED = ("matplotlib", "dask", "distributed", "SALib")
 """Heavy optional libraries a function may import where it needs them (with a comment)."""
 PLATFORM_OPTIONAL = ("fcntl",)
 """Standard modules missing on some platforms: imported where their absence is handled."""
-PHYSICS_MAY_IMPORT = ("robust_ascent.physics", "numpy", "numba", "math", "collections",
-                      "enum", "hashlib", "pathlib", "__future__")
+PHYSICS_MAY_IMPORT = ("robust_ascent.physics", "numpy", "numba", "scipy",
+                      *sorted(sys.stdlib_module_names))
+"""The kernels' world: themselves, the numerical libraries and the standard library (no
+pydantic, no files of the configuration, no printing, no plotting)."""
 
 
 @dataclass(frozen=True)
@@ -99,13 +101,20 @@ def import_edges() -> list[Edge]:
                 names = [f"{base}.{alias.name}" for alias in node.names]
             else:
                 continue
-            commented = "#" in lines[node.lineno - 1] or (
-                node.lineno > 1 and lines[node.lineno - 2].strip().startswith("#"))
+            commented = "#" in lines[node.lineno - 1] or _comment_above(lines, node.lineno)
             for name in names:
                 target = _resolve(name, modules) if name.startswith("robust_ascent") else name
                 edges.append(Edge(importer, target, path, node.lineno,
                                   node.lineno in local_lines, commented))
     return edges
+
+
+def _comment_above(lines: list[str], lineno: int) -> bool:
+    """A comment on the line above the import, or above the run of imports it belongs to."""
+    i = lineno - 2
+    while i >= 0 and lines[i].strip().startswith(("import ", "from ")):
+        i -= 1
+    return i >= 0 and lines[i].strip().startswith("#")
 
 
 def layer_of(module: str) -> int:
@@ -193,7 +202,35 @@ def test_functions_import_only_heavy_optional_libraries_with_a_comment():
 
 def test_physics_imports_only_physics_and_numerics():
     offenders = [str(e) for e in EDGES if e.importer.startswith("robust_ascent.physics")
-                 and not e.imported.startswith(PHYSICS_MAY_IMPORT)]
+                 and e.imported.split(".")[0] not in PHYSICS_MAY_IMPORT
+                 and not e.imported.startswith("robust_ascent.physics")]
+    assert offenders == []
+
+
+FLIGHT = ("robust_ascent.simulate.simulate", "robust_ascent.optimize.optimize",
+          "robust_ascent.studies.montecarlo.run_montecarlo",
+          "robust_ascent.studies.montecarlo.drawn_histories",
+          "robust_ascent.studies.sensitivity.run_sensitivity")
+
+
+def test_the_report_flies_nothing():
+    """No report module flies a trajectory, compiles a plan or reaches into the kernels (but
+    trajectory.py's conversion of a recorded history to the inertial frame): it formats what
+    the studies return."""
+    offenders = []
+    for path in sorted((PACKAGE / "report").glob("*.py")):
+        for node in ast.walk(ast.parse(path.read_text())):
+            if not isinstance(node, ast.ImportFrom) or not (node.module or "").startswith(
+                    "robust_ascent"):
+                continue
+            module = node.module or ""
+            names = [f"{module}.{alias.name}" for alias in node.names]
+            kernel = module.startswith(("robust_ascent.physics", "robust_ascent.plan",
+                                        "robust_ascent.uncertainty"))
+            if kernel and not (path.name == "trajectory.py"
+                               and module == "robust_ascent.physics.orbit"):
+                offenders.append(f"{path.name}: {module}")
+            offenders += [f"{path.name}: {name}" for name in names if name in FLIGHT]
     assert offenders == []
 
 
@@ -218,6 +255,9 @@ def test_the_checks_catch_an_injected_circle_and_an_upward_import():
     "robust_ascent.studies.sensitivity", "robust_ascent.optimize.problems",
     "robust_ascent.report.montecarlo", "robust_ascent.guidance", "robust_ascent.plan",
     "robust_ascent.config", "robust_ascent.physics.flight", "robust_ascent.staging",
+    "robust_ascent.studies.results", "robust_ascent.studies.verdicts",
+    "robust_ascent.studies.guided", "robust_ascent.studies.reproduce",
+    "robust_ascent.report.reproduce",
 ])
 def test_each_module_imports_first(module):
     """No import order bites whichever module a program imports first (a fresh interpreter

@@ -163,7 +163,7 @@ def test_overwrite_without_out_is_refused(capsys):
 
 
 def test_the_repeat_command_of_a_run_written_to_the_current_folder(tmp_path):
-    from robust_ascent.report.reproduce import repeat_command
+    from robust_ascent.report.prose import repeat_command
     from robust_ascent.studies.reproduce import Reproduction
 
     rep = Reproduction.__new__(Reproduction)
@@ -322,6 +322,7 @@ def test_flags_given_with_from_are_refused_not_ignored(tmp_path, capsys, flag):
 
 
 def test_quick_with_samples_runs_and_records_those_samples(tmp_path, capsys, monkeypatch):
+    import robust_ascent.cli.reproduce as command
     import robust_ascent.studies.reproduce as reproduce
 
     seen = []
@@ -330,7 +331,7 @@ def test_quick_with_samples_runs_and_records_those_samples(tmp_path, capsys, mon
         seen.append(settings)
         raise ConfigError("stopped by the test after reading the settings")
 
-    monkeypatch.setattr(reproduce, "run_reproduction", capture)
+    monkeypatch.setattr(command, "run_reproduction", capture)  # where the command calls it
     assert main(["reproduce", "--quick", "--samples", "500", "--out",
                  str(tmp_path / "o")]) == 2
     capsys.readouterr()

@@ -9,6 +9,7 @@ test_report_browser.py); one more for a modified vehicle and target.
 
 from __future__ import annotations
 
+import base64
 import csv
 import html
 import json
@@ -25,21 +26,19 @@ from robust_ascent import __version__, simulate
 from robust_ascent.cli import main
 from robust_ascent.config import Config, load_config
 from robust_ascent.optimize import Study
+from robust_ascent.report.document import markdown, markdown_html
 from robust_ascent.report.montecarlo import dispersion_figures, write_montecarlo_outputs
 from robust_ascent.report.output import output_folder
-from robust_ascent.report.reproduce import (
+from robust_ascent.report.paper_figures import (
     FIGURES,
-    PAPER_TITLE,
     figure_captions,
-    inline_html,
     mass_figure,
-    paper_design_table,
-    table_3,
     trajectory_figures,
-    write_reproduction,
 )
+from robust_ascent.report.prose import PAPER_TITLE
+from robust_ascent.report.reproduce import write_reproduction
 from robust_ascent.report.trajectory import history_table, write_history_csv
-from robust_ascent.studies.montecarlo import run_montecarlo
+from robust_ascent.studies.montecarlo import drawn_histories, run_montecarlo
 from robust_ascent.studies.reproduce import (
     DESIGNS,
     PAPER_TABLE_3,
@@ -133,7 +132,7 @@ def _section(markdown: str, heading: str) -> str:
 
 
 def _captions(report: QuickReport) -> dict[str, str]:
-    return figure_captions(report.rep, table_3(report.rep))
+    return figure_captions(report.rep)
 
 
 def _legend_texts(fig: Any) -> list[str]:
@@ -150,7 +149,7 @@ def test_summary_opens_the_report_and_says_what_holds_and_what_is_feasible(quick
     assert headings[0] == "Summary"
     summary = _section(md, "Summary")
     assert "Feasible designs" in summary and "miss = achieved − target" in summary
-    rows = table_3(quick.rep)
+    rows = quick.rep.table3
     if not any(r["feasible"] for r in rows):
         assert "**none** of this run's designs" in summary
     for claim in json.loads(quick.text("claims.json")):
@@ -172,7 +171,7 @@ def test_coinciding_optima_are_said_in_summary_caption_figures_and_legends(quick
         assert "same design" in captions[name], name
     for name, fig in trajectory_figures(rep).items():
         assert "deterministic = robust optimum (same design)" in _legend_texts(fig), name
-    fig = mass_figure(rep, table_3(rep), paper_design_table(rep))
+    fig = mass_figure(rep)
     assert "robust\n(= deterministic)" in [t.get_text() for t in fig.axes[0].get_xticklabels()]
 
 
@@ -180,10 +179,23 @@ def test_more_mass_verdict_carries_the_caveat_that_both_miss_the_target(quick):
     claims = json.loads(quick.text("claims.json"))
     more_mass = next(c for c in claims if c["claim"].startswith("The deterministic optimum "
                                                                  "carries more mass"))
-    rows = {r["design"]: r for r in table_3(quick.rep)}
+    rows = {r["design"]: r for r in quick.rep.table3}
     assert not rows["basic"]["feasible"] and not rows["deterministic"]["feasible"]
     assert more_mass["why"].startswith("Caveat: both designs miss the target")
     assert "(both designs miss the target)" in _section(quick.text("report.md"), "Summary")
+
+
+def test_the_report_writes_the_tables_and_verdicts_the_study_drew(quick):
+    """The rows and the verdicts are the study's (studies.tables, studies.verdicts), kept on
+    the result; the report writes them as they are."""
+    rep = quick.rep
+    assert rep.guided is not None and rep.guided.claim == rep.all_claims[-1]
+    assert json.loads(quick.text("claims.json")) == json.loads(json.dumps(rep.all_claims))
+    assert json.loads(quick.text("table3.json")) == json.loads(json.dumps(rep.table3))
+    assert json.loads(quick.text("table3_paper_designs.json")) == json.loads(
+        json.dumps(rep.paper_table))
+    assert json.loads(quick.text("table_guided.json")) == json.loads(
+        json.dumps(rep.guided.table))
 
 
 # 2. the paper's own designs flown on this model, Table 3 files unchanged in form
@@ -262,7 +274,8 @@ def test_figures_plot_speed_in_the_target_frame(quick):
         float(rep.nominal["deterministic"].inertial_speed_mps[0]), rel=1e-9)
     gamma = trajectory_figures(rep)["fig15_flight_path_angle.png"].axes[0]
     assert "inertial" in gamma.get_ylabel()
-    figs = dispersion_figures(rep.montecarlo["deterministic"], rep.config, kinds=["speed"])
+    figs = dispersion_figures(rep.montecarlo["deterministic"], rep.config,
+                              rep.drawn["deterministic"], kinds=["speed"])
     ax = figs["speed"].axes[0]
     assert "inertial" in ax.get_ylabel()
     nominal = next(li for li in ax.get_lines() if li.get_label() == "nominal")
@@ -276,7 +289,8 @@ def test_relative_target_frame_is_plotted_relative(config):
 
     relative = _edited(config, edit)
     mc = run_montecarlo(relative, samples=8, seed=0)
-    ax = dispersion_figures(mc, relative, kinds=["speed"])["speed"].axes[0]
+    drawn = drawn_histories(mc, relative)
+    ax = dispersion_figures(mc, relative, drawn, kinds=["speed"])["speed"].axes[0]
     assert "Earth-relative" in ax.get_ylabel()
     nominal = next(li for li in ax.get_lines() if li.get_label() == "nominal")
     assert nominal.get_ydata()[-1] == pytest.approx(float(mc.nominal.speed_mps[0]), rel=1e-9)
@@ -284,7 +298,7 @@ def test_relative_target_frame_is_plotted_relative(config):
 
 def test_montecarlo_files_name_their_frames(tmp_path, config):
     mc = run_montecarlo(config, samples=8, seed=0)
-    write_montecarlo_outputs(mc, config, tmp_path)
+    write_montecarlo_outputs(mc, config, tmp_path, drawn_histories(mc, config))
     with np.load(tmp_path / "samples.npz") as data:
         names = set(data.files)
         assert str(data["velocity_frame"]) == "inertial"
@@ -326,7 +340,7 @@ def test_target_lines_are_drawn_and_labelled_from_the_config(which, request):
         assert np.allclose(line.get_ydata(), value), name
         assert label in _legend_texts(figures[name])
     for name in ("deterministic", "robust"):
-        figs = dispersion_figures(rep.montecarlo[name], rep.config)
+        figs = dispersion_figures(rep.montecarlo[name], rep.config, rep.drawn[name])
         assert np.allclose(_target_line(figs["altitude"].axes[0], f"target, {km:g} km")
                            .get_ydata(), km)
         assert np.allclose(_target_line(figs["speed"].axes[0], "target, ").get_ydata(),
@@ -348,9 +362,9 @@ def test_target_lines_are_drawn_and_labelled_from_the_config(which, request):
 
 
 def test_final_mass_figure_starts_at_zero_and_labels_its_bars(quick):
-    rows = table_3(quick.rep)
-    paper_rows = paper_design_table(quick.rep)
-    fig = mass_figure(quick.rep, rows, paper_rows)
+    rows = quick.rep.table3
+    paper_rows = quick.rep.paper_table
+    fig = mass_figure(quick.rep)
     ax = fig.axes[0]
     assert ax.get_ylim()[0] == 0.0
     assert ax.get_title()
@@ -445,9 +459,32 @@ def test_tables_are_readable_and_state_the_sign_of_a_miss(quick):
     assert "<code>ascent reproduce --from" in text or "<code>ascent reproduce" in text
 
 
-def test_inline_markdown_becomes_escaped_html():
-    assert inline_html("run `a <b>` and **c & d**") == (
-        "run <code>a &lt;b&gt;</code> and <b>c &amp; d</b>")
+def test_inline_markdown_becomes_escaped_html(tmp_path):
+    assert markdown_html("run `a <b>` and **c & d** <i>e</i>", tmp_path) == (
+        "<p>run <code>a &lt;b&gt;</code> and <strong>c &amp; d</strong> "
+        "&lt;i&gt;e&lt;/i&gt;</p>\n")
+
+
+def test_html_tables_scroll_with_row_headers_and_figures_embed_or_drop(tmp_path):
+    """Tables in the scrolling box with row headers; a figure becomes <figure> with its
+    caption and the PNG as a data URI; a figure whose PNG is missing is left out."""
+    png = b"\x89PNG\r\n\x1a\n not decoded here"  # test_report_browser decodes the real ones
+    (tmp_path / "here.png").write_bytes(png)
+    text = markdown([("table_md", "| quantity | a |\n|:---|---:|\n| t1 (s) | 1.00 |"),
+                     ("figures", [("here.png", "Figure 1: **here** & `now`"),
+                                  ("gone.png", "Figure 2: missing")])])
+    page = markdown_html(text, tmp_path)
+    assert page.startswith("<div class='table-scroll'><table>")
+    assert "</table></div>" in page
+    assert re.search(r'<th [^>]*scope="row"[^>]*>t1 \(s\)</th>', page)
+    assert re.search(r'<th [^>]*scope="col"[^>]*>quantity</th>', page)
+    data = base64.b64encode(png).decode()
+    assert (f'<figure><img src="data:image/png;base64,{data}" alt="Figure 1: here &amp; now"'
+            in page)
+    assert ("<figcaption>Figure 1: <strong>here</strong> &amp; <code>now</code></figcaption>"
+            in page)
+    assert page.count("<figure>") == 1 and "gone.png" not in page and "Figure 2" not in page
+    assert "](here.png)" in text and "](gone.png)" in text  # report.md keeps both
 
 
 # 9. Figure 13: the booster carried from its burnout to t1

@@ -228,6 +228,7 @@ class DaskExecutor(_Windowed):
             raise
 
     def _connect(self, scheduler: str | None, workers: int | None) -> None:
+        # deferred: dask loads only for the dask executor
         import dask
         from dask.distributed import Client, LocalCluster
 

@@ -4,26 +4,26 @@ from __future__ import annotations
 
 import argparse
 import sys
+import time
 from typing import Any
 
 from robust_ascent.cli.common import check_out, rich_progress, write_out
+from robust_ascent.config import load_config
 from robust_ascent.errors import ConfigError
+from robust_ascent.optimize import Study
+from robust_ascent.report.reproduce import write_reproduction
+from robust_ascent.studies.reproduce import (
+    MAX_SAMPLES,
+    QUICK_MC_SAMPLES,
+    Settings,
+    load_run_file,
+    run_reproduction,
+)
 
 DEFAULT_SAMPLES = 1000
 
 
 def cmd_reproduce(args: argparse.Namespace) -> None:
-    import time
-
-    from robust_ascent.optimize import Study
-    from robust_ascent.studies.reproduce import (
-        MAX_SAMPLES,
-        QUICK_MC_SAMPLES,
-        Settings,
-        load_run_file,
-        run_reproduction,
-    )
-
     begin = time.perf_counter()
     if args.from_file is not None:
         given = [flag for flag, value in (("--config", args.config), ("--samples", args.samples),
@@ -34,8 +34,6 @@ def cmd_reproduce(args: argparse.Namespace) -> None:
                               "(or edit the run file)")
         cfg, study, settings = load_run_file(args.from_file)
     else:
-        from robust_ascent.config import load_config
-
         cfg = load_config(args.config)
         study = Study()
         samples = args.samples if args.samples is not None else (
@@ -62,7 +60,6 @@ def cmd_reproduce(args: argparse.Namespace) -> None:
             rep = run_reproduction(cfg, study, settings, stage=stage, advance=advance)
     else:
         rep = run_reproduction(cfg, study, settings)
-    from robust_ascent.report.reproduce import write_reproduction
 
     write_out(args, lambda folder: write_reproduction(rep, folder, study, args.out))
     print((args.out / "table3.md").read_text())

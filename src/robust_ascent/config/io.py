@@ -139,7 +139,7 @@ def parse_config(text: str, source: str = "config") -> Config:
         raise ConfigError(f"{source}: not valid TOML: {_short(exc)}") from None
     except (ValueError, RecursionError) as exc:  # a huge integer literal, or deep nesting
         raise ConfigError(f"{source}: not usable TOML ({_short(exc)})") from None
-    _reject_non_finite(data, source)
+    reject_non_finite(data, source)
     data = _over_base(data, source)
     if "vehicle" not in data:
         raise ConfigError(f"{source}: vehicle: required but missing; describe the vehicle, or "
@@ -205,7 +205,7 @@ def _make_room_for_the_targets(base: dict[str, Any], changes: dict[str, Any]) ->
             base_orbit.pop("inclination_deg", None)
 
 
-def _reject_non_finite(data: Any, source: str) -> None:
+def reject_non_finite(data: Any, source: str) -> None:
     """TOML allows nan and inf; no field of ours does, so say which one holds it.
 
     Walks the tree with a stack, not recursion: a table nested thousands deep (a dotted

@@ -51,9 +51,11 @@ def write_optimization_outputs(result: OptimizationResult, folder: Path) -> list
 
 
 def _plot_convergence(result: OptimizationResult, path: Path) -> None:
+    # deferred: matplotlib loads only where a figure is drawn
     import matplotlib
 
     matplotlib.use("Agg")
+    # deferred: matplotlib loads only where a figure is drawn
     import matplotlib.pyplot as plt
 
     generations = [r["generation"] for r in result.history]
@@ -80,9 +82,11 @@ def _plot_convergence(result: OptimizationResult, path: Path) -> None:
 
 
 def _plot_front(result: OptimizationResult, path: Path) -> None:
+    # deferred: matplotlib loads only where a figure is drawn
     import matplotlib
 
     matplotlib.use("Agg")
+    # deferred: matplotlib loads only where a figure is drawn
     import matplotlib.pyplot as plt
 
     assert result.front is not None and result.weighted_sum_best is not None
@@ -111,6 +115,7 @@ def _plot_front(result: OptimizationResult, path: Path) -> None:
 
 def _plot_reliability_front(result: OptimizationResult, path: Path) -> None:
     """The front of a law with a cut-off: mean final mass against P(success)."""
+    # deferred: matplotlib loads only where a figure is drawn
     import matplotlib.pyplot as plt
 
     assert result.front is not None
@@ -137,6 +142,7 @@ def _scatter_by_feasibility(ax: Any, x: list[float], y: list[float], feasible: l
 
 def _finish_front(fig: Any, ax: Any, path: Path) -> None:
     """Grid, legend, and an atomic write of a front figure."""
+    # deferred: matplotlib loads only where a figure is drawn
     import matplotlib.pyplot as plt
 
     ax.grid(alpha=0.3)

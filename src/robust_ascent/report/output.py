@@ -162,7 +162,7 @@ def _locked(folder: Path) -> Iterator[None]:
     """An exclusive lock on the folder (POSIX advisory; a no-op where flock is missing)."""
     with (folder / LOCK).open("a") as handle:
         try:
-            import fcntl
+            import fcntl  # POSIX only: where it is missing, no lock is taken
 
             fcntl.flock(handle, fcntl.LOCK_EX)
         except (ImportError, OSError):  # pragma: no cover - not POSIX, or no locks there

@@ -22,9 +22,11 @@ def write_sensitivity_outputs(result: SensitivityResult, folder: Path) -> None:
 
 
 def plot_indices(result: SensitivityResult, path: Path) -> None:
+    # deferred: matplotlib loads only where a figure is drawn
     import matplotlib
 
     matplotlib.use("Agg")
+    # deferred: matplotlib loads only where a figure is drawn
     import matplotlib.pyplot as plt
 
     outputs = list(result.outputs)

@@ -88,9 +88,11 @@ def plot_history(history: TrajectoryHistory, path: Path, title: str,
                  config: Config | None = None) -> None:
     """h, V, gamma, m and theta against time. With ``config`` speed and flight-path angle
     are in the target's frame, with the target drawn; without it Earth-relative."""
+    # deferred: matplotlib loads only where a figure is drawn
     import matplotlib
 
     matplotlib.use("Agg")
+    # deferred: matplotlib loads only where a figure is drawn
     import matplotlib.pyplot as plt
 
     table = history.as_table()

@@ -22,7 +22,7 @@ from robust_ascent.jsonable import strict_json
 from robust_ascent.physics.flight import Status
 from robust_ascent.physics.state import ALTITUDE, MASS
 from robust_ascent.plan import compile_plan, run_kernel
-from robust_ascent.simulate import SimulationResult, simulate, terminal_result
+from robust_ascent.simulate import SimulationResult, TrajectoryHistory, simulate, terminal_result
 from robust_ascent.studies.reliability import (
     DEFAULT_CONFIDENCE,
     DEFAULT_PROBABILITY,
@@ -37,6 +37,8 @@ DEFAULT_CHUNK = 10_000
 MAX_SAMPLES = 20_000_000
 STOP_CHECK_EVERY = 1000
 PERCENTILES = (5, 50, 95)
+MAX_DRAWN_TRAJECTORIES = 200
+"""Sample trajectories a dispersion figure draws at most (the paper's Figures 6-9)."""
 
 
 @dataclass(frozen=True)
@@ -68,6 +70,29 @@ class MonteCarloResult:
         return int(np.count_nonzero(~self.result.ok))
 
 
+@dataclass(frozen=True)
+class DrawnHistories:
+    """Time histories of a Monte Carlo run, for figures like the paper's 6-9: the nominal
+    flight and the first samples (at most MAX_DRAWN_TRAJECTORIES), flown again with the run's
+    own factors."""
+
+    nominal: TrajectoryHistory
+    samples: tuple[TrajectoryHistory, ...]  # of samples 0, 1, ... of the run
+
+
+def drawn_histories(mc: MonteCarloResult, config: Config,
+                    limit: int = MAX_DRAWN_TRAJECTORIES) -> DrawnHistories:
+    """The nominal history and those of the first ``limit`` samples of ``mc`` (flown with
+    ``config``, the run's configuration, and the run's factors: the same flights)."""
+    n = min(mc.samples, limit)
+    inputs = dispersed_inputs(config, mc.factors[:n])
+    again = simulate(config, np.repeat([mc.design], n, axis=0), elements=inputs.elements,
+                     aero_scale=inputs.aero_scale, history=True)
+    nominal = simulate(config, [mc.design], history=True)
+    assert again.histories is not None and nominal.histories is not None
+    return DrawnHistories(nominal=nominal.histories[0], samples=again.histories)
+
+
 def fly_samples(config: Config, design: tuple[float, ...], factors: np.ndarray,
                 aero_table: AeroTable, *, threads: int | None = None,
                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -84,6 +109,35 @@ def fly_samples(config: Config, design: tuple[float, ...], factors: np.ndarray,
     out = run_kernel(plan, threads=threads)
     return (out.final, out.final_time, out.status,
             plan.propellant_left_kg(out.final_time, out.final[:, MASS]))
+
+
+class FlownChunks:
+    """The chunks of a dispersed run in sample order, as ``fly_samples`` returns them."""
+
+    def __init__(self) -> None:
+        self._chunks: list[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = []
+        self.count = 0
+
+    def add(self, chunk: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]) -> None:
+        self._chunks.append(chunk)
+        self.count += len(chunk[2])
+
+    def _joined(self, column: int, n: int | None) -> np.ndarray:
+        return np.concatenate([chunk[column] for chunk in self._chunks])[:n]
+
+    def altitude_m(self, n: int) -> np.ndarray:
+        return self._joined(0, n)[:, ALTITUDE]
+
+    def status(self, n: int) -> np.ndarray:
+        return self._joined(2, n)
+
+    def result(self, config: Config, law: GuidanceLaw, design: Sequence[float],
+               n: int | None = None) -> tuple[SimulationResult, np.ndarray]:
+        """The terminal result of the first n samples (all by default) and their propellant
+        left aboard."""
+        final, final_time, status, left = (self._joined(k, n) for k in range(4))
+        designs = np.repeat(law.as_designs(design), len(status), axis=0)
+        return terminal_result(designs, final, final_time, status, config, law=law), left
 
 
 def stop_checkpoints(samples: int) -> list[int]:
@@ -145,25 +199,18 @@ def run_montecarlo(
 
     checkpoints = deque(stop_checkpoints(samples) if stop_ci_width_m is not None else [])
     begin = time.perf_counter()
-    finals: list[np.ndarray] = []
-    times: list[np.ndarray] = []
-    codes: list[np.ndarray] = []
-    lefts: list[np.ndarray] = []
+    flown = FlownChunks()
     stop_at: int | None = None
-    done = 0
     with make_executor(executor, workers, scheduler) as pool:
-        for final, final_time, status, left in pool.map_ordered(fly_samples, chunks()):
-            finals.append(final)
-            times.append(final_time)
-            codes.append(status)
-            lefts.append(left)
-            done += len(status)
+        for chunk in pool.map_ordered(fly_samples, chunks()):
+            flown.add(chunk)
+            done = flown.count
             if progress is not None:
                 progress(done, samples)
             while checkpoints and checkpoints[0] <= done and stop_ci_width_m is not None:
                 point = checkpoints.popleft()
-                h = np.concatenate(finals)[:point, ALTITUDE]
-                ok = np.concatenate(codes)[:point] == Status.OK
+                h = flown.altitude_m(point)
+                ok = flown.status(point) == Status.OK
                 low, high = std_confidence_interval(h[ok])
                 if high - low < stop_ci_width_m:
                     stop_at = point
@@ -172,13 +219,10 @@ def run_montecarlo(
                 break
         name, used_workers = pool.name, pool.workers
     wall = time.perf_counter() - begin
-    n = stop_at if stop_at is not None else done
-    designs = np.repeat(law.as_designs(design), n, axis=0)
-    result = terminal_result(designs, np.concatenate(finals)[:n], np.concatenate(times)[:n],
-                             np.concatenate(codes)[:n], config, law=law)
+    n = stop_at if stop_at is not None else flown.count
+    result, left = flown.result(config, law, design, n)
     factors = lhs if lhs is not None else sample_factors(config, sampler, seed, 0, n)
     inputs = dispersed_inputs(config, factors[:n])
-    left = np.concatenate(lefts)[:n]
     mc = MonteCarloResult(
         design=design,
         samples=n, sampler=sampler, seed=seed, executor=name, workers=used_workers,

@@ -28,8 +28,8 @@ from robust_ascent.executors import make_executor
 from robust_ascent.guidance import law_of
 from robust_ascent.jsonable import strict_json
 from robust_ascent.physics.flight import Status
-from robust_ascent.simulate import simulate, terminal_result
-from robust_ascent.studies.montecarlo import fly_samples
+from robust_ascent.simulate import simulate
+from robust_ascent.studies.montecarlo import FlownChunks, fly_samples
 from robust_ascent.uncertainty import dimensions, dispersed_inputs, factors_from_uniform
 
 MAX_BASE_SAMPLES = 1 << 20
@@ -38,6 +38,7 @@ BOOTSTRAP_RESAMPLES = 100
 
 def saltelli_uniforms(n_dims: int, base_samples: int, seed: int) -> np.ndarray:
     """Saltelli's points on [0, 1)^d: base_samples (d + 2) rows (no second-order terms)."""
+    # deferred: SALib loads only for a sensitivity run
     from SALib.sample import sobol as sobol_sample
 
     problem = {"num_vars": n_dims, "names": [f"x{i}" for i in range(n_dims)],
@@ -48,6 +49,7 @@ def saltelli_uniforms(n_dims: int, base_samples: int, seed: int) -> np.ndarray:
 
 def sobol_indices(names: Sequence[str], values: np.ndarray, seed: int) -> dict[str, Any]:
     """S1, ST and their 95 % bootstrap half-widths of one output over Saltelli's points."""
+    # deferred: SALib loads only for a sensitivity run
     from SALib.analyze import sobol as sobol_analyze
 
     problem = {"num_vars": len(names), "names": list(names),
@@ -146,19 +148,13 @@ def run_sensitivity(
             yield (config, design_tuple, factors[a:a + chunk_size], aero_table)
 
     begin = time.perf_counter()
-    finals, times, codes, lefts = [], [], [], []
+    flown = FlownChunks()
     with make_executor(executor, workers, scheduler) as pool:
-        for final, final_time, status, left in pool.map_ordered(fly_samples, chunks()):
-            finals.append(final)
-            times.append(final_time)
-            codes.append(status)
-            lefts.append(left)
+        for chunk in pool.map_ordered(fly_samples, chunks()):
+            flown.add(chunk)
             if progress is not None:
-                progress(sum(len(c) for c in codes), total)
-    designs = np.repeat(row, total, axis=0)
-    result = terminal_result(designs, np.concatenate(finals), np.concatenate(times),
-                             np.concatenate(codes), config, law=law)
-    left = np.concatenate(lefts)
+                progress(flown.count, total)
+    result, left = flown.result(config, law, design_tuple)
     target = config.target
     frame = target.velocity_frame
     flown = (result.status_code == Status.OK) | (result.status_code == Status.DEPLETED)
