@@ -16,20 +16,19 @@ from robust_ascent.physics import state
 from robust_ascent.physics.aerodynamics import aero_coefficients, drag_lift_n
 from robust_ascent.physics.atmosphere import atmosphere
 from robust_ascent.physics.gravity import gravity_mps2
-from robust_ascent.physics.guidance import pitch_angle_rad
+from robust_ascent.physics.guidance import law_pitch_rad
 from robust_ascent.physics.propulsion import thrust_n
 
 
-def derivatives(t_s, s, rhs):
+def derivatives(t_s, s, rhs, law_state, tables):
     """d/dt of (lambda, tau, h, V, gamma, psi, m) by eq. (1), and theta(t): as the kernel's."""
     lat, h, v = s[state.LATITUDE], s[state.ALTITUDE], s[state.SPEED]
     gamma, psi, m = s[state.FLIGHT_PATH_ANGLE], s[state.HEADING], s[state.MASS]
-    tables = rhs.tables
     env = tables.env
     earth_radius = env[state.ENV_EARTH_RADIUS_M]
     omega = env[state.ENV_ROTATION_RATE_RADPS]
     r = earth_radius + h
-    theta = pitch_angle_rad(rhs.law, rhs.params, rhs.gstate, t_s)
+    theta = law_pitch_rad(rhs.law, law_state, t_s)
     alpha = 0.0 if rhs.vertical else theta - gamma
     _, pressure, density, sound = atmosphere(h, tables.atm, env[state.ENV_ATMOSPHERE_SPACING_M])
     cd, cl = aero_coefficients(v / sound, alpha, tables.mach_grid, tables.alpha_grid_deg,

@@ -77,11 +77,11 @@ def fly_scipy(plan: FlightPlan, i: int, rtol: float = RTOL) -> tuple[np.ndarray,
                                        float(seg.mdot[i, k]))
         while before(t, tb):
             te = tb
-            rhs = Rhs(thrust_vac, exit_area, mdot, vertical, holding, law, params, gstate, tables,
-                      cd_scale, cl_scale)
+            rhs = Rhs(thrust_vac, exit_area, mdot, vertical, holding, law, cd_scale, cl_scale)
             if closed_loop and not vertical:
                 if not before(t, gstate[peg.GS_NEXT]):
-                    accel = sensed_acceleration_mps2(t, tuple(state), rhs)
+                    steering = (*params, *gstate[:peg.GS_COMMAND_SIZE])
+                    accel = sensed_acceleration_mps2(t, tuple(state), rhs, steering, tables)
                     peg.update(t, tuple(state), params, gstate, accel, guide, planet)
                 te = min(tb, gstate[peg.GS_NEXT])
             watch = cut_kind != Event.NONE and not vertical
@@ -95,8 +95,9 @@ def fly_scipy(plan: FlightPlan, i: int, rtol: float = RTOL) -> tuple[np.ndarray,
                 found.append(_condition(Event.HOLD_RELEASE, hold, planet))
             if armed:
                 found.append(_condition(cut_kind, cut_value, planet))
-            sol = solve_ivp(_rhs(rhs), (t, te), state, method="DOP853", rtol=rtol, atol=ATOL,
-                            events=found)
+            steering = (*params, *gstate[:peg.GS_COMMAND_SIZE])  # physics.guidance.law_state
+            sol = solve_ivp(_rhs(rhs, steering, tables), (t, te), state, method="DOP853",
+                            rtol=rtol, atol=ATOL, events=found)
             state = sol.y[:, -1].copy()
             t = float(sol.t[-1]) if sol.status == 1 else te
             if sol.status == -1 or not np.all(np.isfinite(state)):
@@ -113,9 +114,9 @@ def fly_scipy(plan: FlightPlan, i: int, rtol: float = RTOL) -> tuple[np.ndarray,
     return state, t, status
 
 
-def _rhs(rhs: Rhs) -> Callable[[float, np.ndarray], np.ndarray]:
+def _rhs(rhs: Rhs, steering: tuple, tables: Any) -> Callable[[float, np.ndarray], np.ndarray]:
     def derivative(time: float, y: np.ndarray) -> np.ndarray:
-        return np.array(derivatives(time, tuple(y), rhs)[:7])
+        return np.array(derivatives(time, tuple(y), rhs, steering, tables)[:7])
 
     return derivative
 

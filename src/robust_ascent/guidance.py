@@ -57,7 +57,7 @@ class LawFlight:
 
     designs: np.ndarray  # (N, law.size), validated
     code: int  # the kernel's law code (physics.guidance)
-    parameters: np.ndarray  # (N, P) the kernel's parameter rows
+    parameters: np.ndarray  # (N, PARAMETER_SIZE) the kernel's parameter rows, zero-padded
     pitch_events_s: np.ndarray  # (N, E) where the pitch changes form: steps end on them
     staging_time_s: np.ndarray  # (N,) t1, "the time of the first staging" (eq. 2)
     final_time_s: np.ndarray | None  # (N,) tf of the pitch program; None: none (closed loop)
@@ -175,7 +175,7 @@ class GuidanceLaw:
         self.validate(x, config)
         return LawFlight(
             designs=x, code=self.code,
-            parameters=np.ascontiguousarray(self._parameters(x, config), dtype=float),
+            parameters=_padded(self._parameters(x, config), self.name),
             pitch_events_s=self._pitch_events_s(x, config),
             staging_time_s=self._staging_time_s(x, config),
             final_time_s=self._final_time_s(x),
@@ -224,6 +224,17 @@ def registered(cls: type[GuidanceLaw]) -> type[GuidanceLaw]:
         raise ValueError(f"guidance law '{cls.name}' is registered twice")
     LAWS[cls.name] = cls()
     return cls
+
+
+def _padded(rows: np.ndarray, name: str) -> np.ndarray:
+    """Parameter rows zero-padded to the kernel's width (physics.guidance.PARAMETER_SIZE)."""
+    rows = np.asarray(rows, dtype=float)
+    if rows.shape[1] > kernel.PARAMETER_SIZE:
+        raise ValueError(f"law '{name}' has {rows.shape[1]} kernel parameters; the kernel "
+                         f"takes at most {kernel.PARAMETER_SIZE} (physics.guidance)")
+    out = np.zeros((rows.shape[0], kernel.PARAMETER_SIZE))
+    out[:, :rows.shape[1]] = rows
+    return out
 
 
 def _first_arc_rules(designs: np.ndarray, config: Any, names: tuple[str, ...]

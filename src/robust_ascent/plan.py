@@ -291,19 +291,20 @@ def run_kernel(plan: FlightPlan, *, history: bool = False, threads: int | None =
         if history and not rows:
             # adaptive steps: a first flight counts the rows (the same steps, deterministically)
             out = flight.empty_outputs(plan.size, 0)
-            _fly(plan, False, out)
+            _fly(plan, out)
             rows = int(out.history_count.max())
-        out = flight.empty_outputs(plan.size, rows)
-        _fly(plan, history, out)
+        out = flight.empty_outputs(plan.size, rows if history else 0)
+        _fly(plan, out)
     finally:
         numba.set_parallel_chunksize(chunk)
         numba.set_num_threads(previous)
     return out
 
 
-def _fly(plan: FlightPlan, history: bool, out: flight.Outputs) -> None:
+def _fly(plan: FlightPlan, out: flight.Outputs) -> None:
+    """Fly the plan into ``out`` (histories recorded where its buffer holds rows)."""
     flight.fly_batch(plan.trajectories, plan.segments, plan.burns, plan.tables, plan.numerics,
-                     history, out)
+                     out)
 
 
 AZIMUTH_ITERATIONS = 8

@@ -90,6 +90,22 @@ class SimulationResult:
     def ok(self) -> np.ndarray:
         return self.status_code == flight.Status.OK
 
+    @property
+    def depleted(self) -> np.ndarray:
+        """(N,) bool: the propellant ran out before the armed cut-off (none left aboard)."""
+        return self.status_code == flight.Status.DEPLETED
+
+    def status_counts(self) -> dict[str, int]:
+        """How many trajectories ended with each status that occurs, by name (counted on the
+        codes: no Python object per trajectory)."""
+        counts = np.bincount(self.status_code, minlength=len(STATUS_NAMES))
+        return {name: int(count) for name, count in zip(STATUS_NAMES, counts, strict=False)
+                if count}
+
+    def status_names(self) -> np.ndarray:
+        """(N,) the status names as a numpy string array (for files)."""
+        return np.asarray(STATUS_NAMES)[self.status_code]
+
     def speed_in(self, frame: str) -> np.ndarray:
         """Final speed in ``frame`` ("inertial" or "relative"), m/s."""
         return self.inertial_speed_mps if frame == "inertial" else self.speed_mps

@@ -16,7 +16,6 @@ from robust_ascent.physics.aerodynamics import (
     bracket_index,
     bracket_indexed,
 )
-from robust_ascent.physics.state import ENV_SIZE, Tables
 
 TABLE = load_aero_table("atlas_slv3c")
 KERNEL = TABLE.kernel_array()
@@ -84,8 +83,7 @@ def test_clamped_in_mach_extrapolated_in_alpha_outside_the_table():
 def test_indexed_look_up_is_bitwise_the_binary_search(cubic):
     """The kernel's O(1) look-up (index tables) gives exactly the binary search's values, at
     random points, on every node, just beside them and outside the table."""
-    # the kernel reads its table from the batch's Tables bundle
-    table = Tables(env=np.zeros(ENV_SIZE), atm=np.zeros((2, 4)), **TABLE.kernel_fields(cubic))
+    table = TABLE.kernel_fields(cubic)
     rng = np.random.default_rng(5)
     nodes = np.concatenate([TABLE.mach, np.nextafter(TABLE.mach, -np.inf),
                             np.nextafter(TABLE.mach, np.inf)])
@@ -95,7 +93,9 @@ def test_indexed_look_up_is_bitwise_the_binary_search(cubic):
         nodes.size)])
     for mach, alpha in zip(machs, alphas, strict=True):
         a = math.radians(alpha)
-        fast = aero_coefficients_indexed(mach, a, table)
+        fast = aero_coefficients_indexed(mach, a, table["mach_grid"], table["mach_index"],
+                                         table["alpha_grid_deg"], table["alpha_index"],
+                                         table["aero"], cubic)
         assert fast == aero_coefficients(mach, a, TABLE.mach, TABLE.alpha_deg, KERNEL, cubic)
 
 
@@ -103,11 +103,11 @@ def test_index_table_of_an_uneven_grid():
     """On a grid whose intervals differ by 1e4 the indexed bracket still finds the binary
     search's interval (at most MAX_INDEX_CELLS cells, corrected by steps)."""
     grid = np.array([0.0, 1e-4, 0.5, 0.50001, 3.0, 1000.0])
-    index, cells = bracket_index(grid)
+    index = bracket_index(grid)
     assert index.size <= MAX_INDEX_CELLS + 1
     for x in np.concatenate([np.linspace(-1.0, 1001.0, 5001), grid,
                              np.nextafter(grid, np.inf), np.nextafter(grid, -np.inf)]):
-        assert bracket_indexed(grid, index, cells, x) == _bracket(grid, x)
+        assert bracket_indexed(grid, index, x) == _bracket(grid, x)
 
 
 def test_the_o1_look_up_takes_nan_without_leaving_the_table():
@@ -116,8 +116,8 @@ def test_the_o1_look_up_takes_nan_without_leaving_the_table():
     from robust_ascent.physics.aerodynamics import bracket_index, bracket_indexed
 
     grid = np.array([0.0, 0.5, 1.2, 3.0])
-    index, cells_per_unit = bracket_index(grid)
-    assert bracket_indexed(grid, index, cells_per_unit, math.nan) == (0, 0.0)
+    index = bracket_index(grid)
+    assert bracket_indexed(grid, index, math.nan) == (0, 0.0)
     for x in (-1.0, 0.0, 0.7, 1.2, 2.9, 3.0, 9.0):  # finite values: as the binary search
-        i, w = bracket_indexed(grid, index, cells_per_unit, x)
+        i, w = bracket_indexed(grid, index, x)
         assert 0 <= i <= 2 and 0.0 <= w <= 1.0

@@ -9,7 +9,7 @@ from fractions import Fraction
 import numpy as np
 import pytest
 
-from robust_ascent.physics import dopri5
+from robust_ascent.physics import dopri5, peg
 from robust_ascent.physics.eom import Rhs, derivatives
 from robust_ascent.plan import compile_plan
 
@@ -186,9 +186,9 @@ def test_right_hand_side_agrees_with_eq1_as_printed(config, law):
         t = rng.uniform(0.0, 400.0)
         for vertical, holding in ((True, True), (False, True), (False, False)):
             rhs = Rhs(seg.thrust_vac[0, k], seg.exit_area[0, k], seg.mdot[0, k], vertical,
-                      holding, int(plan.trajectories.law[0]), params, gstate, plan.tables,
-                      1.1, 0.9)
-            ref = np.array(eom_oracle.derivatives(t, state, rhs))
-            fast = np.array(derivatives(t, state, rhs))
+                      holding, int(plan.trajectories.law[0]), 1.1, 0.9)
+            steering = (*params, *gstate[:peg.GS_COMMAND_SIZE])  # physics.guidance.law_state
+            ref = np.array(eom_oracle.derivatives(t, state, rhs, steering, plan.tables))
+            fast = np.array(derivatives(t, state, rhs, steering, plan.tables))
             scale = np.maximum(np.abs(ref), FLOOR)
             assert np.all(np.abs(fast - ref) <= 1e-13 * scale), (state, vertical, holding)

@@ -32,4 +32,12 @@ def test_invariants_within_the_papers_bounds(design):
         assert mass[-1] >= 157_510.9  # never below the core's dry mass (+ payload)
     assert history.column("altitude_m")[-1] == result.altitude_m[0]
     assert -90.0 <= result.flight_path_angle_deg[0] <= 90.0
-    assert 0.0 <= result.heading_deg[0] < 360.0
+    # heading_deg is the azimuth (clockwise from north) of the Earth-relative velocity, whose
+    # east and north components are V cos(gamma) cos(psi) and V cos(gamma) sin(psi) (eq. 1)
+    psi = history.column("heading_rad")[-1]
+    east, north = np.cos(psi), np.sin(psi)
+    azimuth = np.degrees(np.arctan2(east, north)) % 360.0
+    assert abs((result.heading_deg[0] - azimuth + 180.0) % 360.0 - 180.0) < 1e-9
+    # launched due east with no out-of-plane steering (mu = 0), only the Coriolis and
+    # centrifugal terms turn the heading: measured 95.9-100.0 deg over 200 designs
+    assert 90.0 < result.heading_deg[0] < 105.0

@@ -41,27 +41,26 @@ class AeroTable:
         """
         return self._kernel_array
 
-    def kernel_index(self) -> tuple[np.ndarray, float, np.ndarray, float]:
-        """(Mach index, cells per unit Mach, alpha index, cells per degree): the O(1) look-up
-        tables of physics.aerodynamics.bracket_index, computed once per table."""
+    def kernel_index(self) -> tuple[np.ndarray, np.ndarray]:
+        """(Mach index, alpha index): the O(1) look-up tables of
+        physics.aerodynamics.bracket_index, computed once per table."""
         return self._kernel_index
 
     def kernel_fields(self, mach_cubic: bool) -> dict[str, Any]:
         """The table as the integrator reads it (the aerodynamic fields of physics.state.Tables),
         cubic Hermite (PCHIP) in Mach or, for ``mach_cubic`` false, linear."""
-        mach_index, mach_per_unit, alpha_index, alpha_per_unit = self._kernel_index
+        mach_index, alpha_index = self._kernel_index
         return {"mach_grid": self.mach, "mach_index": mach_index,
-                "mach_cells_per_unit": mach_per_unit, "alpha_grid_deg": self.alpha_deg,
-                "alpha_index": alpha_index, "alpha_cells_per_unit": alpha_per_unit,
+                "alpha_grid_deg": self.alpha_deg, "alpha_index": alpha_index,
                 "aero": self._kernel_array, "mach_cubic": bool(mach_cubic)}
 
     @cached_property
-    def _kernel_index(self) -> tuple[np.ndarray, float, np.ndarray, float]:
-        mach_index, mach_per_unit = bracket_index(self.mach)
-        alpha_index, alpha_per_unit = bracket_index(self.alpha_deg)
+    def _kernel_index(self) -> tuple[np.ndarray, np.ndarray]:
+        mach_index = bracket_index(self.mach)
+        alpha_index = bracket_index(self.alpha_deg)
         for array in (mach_index, alpha_index):
             array.setflags(write=False)
-        return mach_index, mach_per_unit, alpha_index, alpha_per_unit
+        return mach_index, alpha_index
 
     @cached_property
     def _kernel_array(self) -> np.ndarray:

@@ -64,29 +64,30 @@ def _bracket_extrapolating(grid: np.ndarray, x: float) -> tuple[int, float]:
     return _bracket(grid, x)
 
 
-def bracket_index(grid: np.ndarray) -> tuple[np.ndarray, float]:
-    """(index, cells per unit) of ``bracket_indexed``: index[c] is the interval of ``grid``
-    holding x = grid[0] + c / cells_per_unit, on cells no longer than the smallest interval
-    (at most MAX_INDEX_CELLS)."""
+def bracket_index(grid: np.ndarray) -> np.ndarray:
+    """The index table of ``bracket_indexed``: index[c] is the interval of ``grid`` holding
+    x = grid[0] + c / cells_per_unit, cells_per_unit = (len(index) - 1) / (grid[-1] - grid[0]),
+    on cells no longer than the smallest interval (at most MAX_INDEX_CELLS)."""
     grid = np.asarray(grid, dtype=np.float64)
     span = float(grid[-1] - grid[0])
     cells = min(MAX_INDEX_CELLS, math.ceil(span / float(np.min(np.diff(grid)))) + 1)
     per_unit = cells / span
     x = grid[0] + np.arange(cells + 1) / per_unit
     index = np.clip(np.searchsorted(grid, x, side="right") - 1, 0, grid.size - 2)
-    return np.ascontiguousarray(index, dtype=np.int64), per_unit
+    return np.ascontiguousarray(index, dtype=np.int64)
 
 
 @inline_kernel
-def bracket_indexed(grid: np.ndarray, index: np.ndarray, cells_per_unit: float, x: float
-                    ) -> tuple[int, float]:
+def bracket_indexed(grid: np.ndarray, index: np.ndarray, x: float) -> tuple[int, float]:
     """As ``_bracket`` (the same interval, hence bitwise the same weight) in O(1): the index
-    table gives the interval of x's cell, corrected by a step where a node lies in the cell."""
+    table (``bracket_index``) gives the interval of x's cell, corrected by a step where a node
+    lies in the cell."""
     n = grid.shape[0]
     if not x > grid[0]:  # also NaN: int(NaN) would index far outside the table
         return 0, 0.0
     if x >= grid[n - 1]:
         return n - 2, 1.0
+    cells_per_unit = (index.shape[0] - 1) / (grid[n - 1] - grid[0])  # bracket_index's
     cell = min(int((x - grid[0]) * cells_per_unit), index.shape[0] - 1)
     i = index[cell]
     while i > 0 and grid[i] > x:
@@ -97,13 +98,13 @@ def bracket_indexed(grid: np.ndarray, index: np.ndarray, cells_per_unit: float, 
 
 
 @inline_kernel
-def _bracket_indexed_extrapolating(grid: np.ndarray, index: np.ndarray, cells_per_unit: float,
-                                   x: float) -> tuple[int, float]:
+def _bracket_indexed_extrapolating(grid: np.ndarray, index: np.ndarray, x: float
+                                   ) -> tuple[int, float]:
     """As _bracket_extrapolating, by ``bracket_indexed``."""
     n = grid.shape[0]
     if x >= grid[n - 1]:
         return n - 2, (x - grid[n - 2]) / (grid[n - 1] - grid[n - 2])
-    return bracket_indexed(grid, index, cells_per_unit, x)
+    return bracket_indexed(grid, index, x)
 
 
 @inline_kernel
@@ -156,14 +157,17 @@ def aero_coefficients(
 
 
 @inline_kernel
-def aero_coefficients_indexed(mach: float, alpha_rad: float, table) -> tuple[float, float]:
+def aero_coefficients_indexed(mach: float, alpha_rad: float, mach_grid: np.ndarray,
+                              mach_index: np.ndarray, alpha_grid_deg: np.ndarray,
+                              alpha_index: np.ndarray, aero: np.ndarray, mach_cubic: bool
+                              ) -> tuple[float, float]:
     """``aero_coefficients`` with O(1) look-ups (index tables of ``bracket_index``): bitwise
-    the same values. ``table``: the batch's physics.state.Tables (its aerodynamic fields)."""
+    the same values. The arrays come one by one, not in a bundle: an array taken out of a
+    bundle inside an inlined function is counted up and down (atomically) on every call."""
     alpha_deg = abs(alpha_rad) * 57.29577951308232
-    i, w = bracket_indexed(table.mach_grid, table.mach_index, table.mach_cells_per_unit, mach)
-    j, wa = _bracket_indexed_extrapolating(table.alpha_grid_deg, table.alpha_index,
-                                           table.alpha_cells_per_unit, alpha_deg)
-    return _interpolate(i, w, j, wa, alpha_rad, table.mach_grid, table.aero, table.mach_cubic)
+    i, w = bracket_indexed(mach_grid, mach_index, mach)
+    j, wa = _bracket_indexed_extrapolating(alpha_grid_deg, alpha_index, alpha_deg)
+    return _interpolate(i, w, j, wa, alpha_rad, mach_grid, aero, mach_cubic)
 
 
 @inline_kernel

@@ -116,20 +116,23 @@ def error_norm(s, new, dt, stages, tolerance):
 
 
 @kernel
-def dopri5_step(t, dt, s, k1, rhs, tolerance):
+def dopri5_step(t, dt, s, k1, rhs, law_state, tables, tolerance):
     """(y1, k7, err, q): one Dormand-Prince 5(4) step of eq. (1) over dt from state tuple
-    ``s`` at time t, whose first stage k1 = f(t, s) is given (rhs: the segment's
-    physics.eom.Rhs); k7 = f(t + dt, y1) is the next step's first stage (FSAL), err the error
-    norm at ``tolerance`` (accept when <= 1) and q the dense output's last term
-    (``dense_state``)."""
-    k2 = derivatives(t + C2 * dt, _combine(s, dt, (A21,), (k1,)), rhs)
-    k3 = derivatives(t + C3 * dt, _combine(s, dt, (A31, A32), (k1, k2)), rhs)
-    k4 = derivatives(t + C4 * dt, _combine(s, dt, (A41, A42, A43), (k1, k2, k3)), rhs)
-    k5 = derivatives(t + C5 * dt, _combine(s, dt, (A51, A52, A53, A54), (k1, k2, k3, k4)), rhs)
+    ``s`` at time t, whose first stage k1 = f(t, s) is given (rhs, law state, tables:
+    physics.eom.derivatives's); k7 = f(t + dt, y1) is the next step's first stage
+    (FSAL), err the error norm at ``tolerance`` (accept when <= 1) and q the dense output's last
+    term (``dense_state``)."""
+    k2 = derivatives(t + C2 * dt, _combine(s, dt, (A21,), (k1,)), rhs, law_state, tables)
+    k3 = derivatives(t + C3 * dt, _combine(s, dt, (A31, A32), (k1, k2)), rhs, law_state,
+                     tables)
+    k4 = derivatives(t + C4 * dt, _combine(s, dt, (A41, A42, A43), (k1, k2, k3)), rhs,
+                     law_state, tables)
+    k5 = derivatives(t + C5 * dt, _combine(s, dt, (A51, A52, A53, A54), (k1, k2, k3, k4)), rhs,
+                     law_state, tables)
     k6 = derivatives(t + dt, _combine(s, dt, (A61, A62, A63, A64, A65), (k1, k2, k3, k4, k5)),
-                     rhs)
+                     rhs, law_state, tables)
     new = _combine(s, dt, (B1, B3, B4, B5, B6), (k1, k3, k4, k5, k6))
-    k7 = derivatives(t + dt, new, rhs)
+    k7 = derivatives(t + dt, new, rhs, law_state, tables)
     zero = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
     q = _combine(zero, dt, (D1, D3, D4, D5, D6), (k1, k3, k4, k5, k6))
     q = (q[0] + dt * D7 * k7[0], q[1] + dt * D7 * k7[1], q[2] + dt * D7 * k7[2],

@@ -24,7 +24,7 @@ from collections import namedtuple
 from robust_ascent.physics.aerodynamics import aero_coefficients_indexed, drag_lift_n
 from robust_ascent.physics.atmosphere import atmosphere
 from robust_ascent.physics.gravity import gravity_mps2
-from robust_ascent.physics.guidance import pitch_angle_rad
+from robust_ascent.physics.guidance import law_pitch_rad
 from robust_ascent.physics.jit import inline_kernel, kernel
 from robust_ascent.physics.propulsion import thrust_n
 from robust_ascent.physics.state import (
@@ -42,48 +42,56 @@ from robust_ascent.physics.state import (
 )
 
 Rhs = namedtuple("Rhs", ["thrust_vac_n", "exit_area_m2", "mass_flow_kgps", "vertical",
-                         "holding", "law", "params", "gstate", "tables", "cd_scale",
-                         "cl_scale"])
+                         "holding", "law", "cd_scale", "cl_scale"])
 """The constants of the right-hand side during one flight segment, built once per segment
 (physics.flight.segment_rhs): the burning engines' summed vacuum thrust, exit area and mass
-flow (eq. 3-6), the vertical-rise and heading-hold flags, the guidance law (code, parameter
-row, guidance state row), the batch's Tables, and the C_D and C_L factors of the trajectory
-(1 for the nominal vehicle)."""
+flow (eq. 3-6), the vertical-rise and heading-hold flags, the guidance law's code
+(physics.guidance), and the C_D and C_L factors of the trajectory (1 for the nominal vehicle).
+
+Scalars only. The right-hand side's other inputs travel beside it, each as it is cheapest for
+numba: the law's state (``law_state``, one tuple of floats: physics.guidance.law_state) and
+the batch's Tables, whose arrays a kernel takes out once and hands on one by one. An array in
+a bundle passed to an inlined function, or a tuple inside the bundle, is copied and counted on
+every call: measured on the right-hand side alone, 310 ns an evaluation this way against
+440-780 ns with the tables or the law's rows inside the bundle (and 380 ns for the form before,
+which took every quantity as its own argument)."""
 
 
 @inline_kernel
-def forces_n(h, v, alpha, rhs):
-    """(thrust T (eq. 3-4), drag D, lift L (eq. 7-10), N) at altitude h, speed v and angle of
-    attack alpha."""
-    tables = rhs.tables
-    env = tables.env
-    _, pressure, density, sound = atmosphere(h, tables.atm, env[ENV_ATMOSPHERE_SPACING_M])
-    cd, cl = aero_coefficients_indexed(v / sound, alpha, tables)
-    drag, lift = drag_lift_n(density, v, env[ENV_REFERENCE_AREA_M2], cd * rhs.cd_scale,
+def forces_n(speed_mps, pressure_pa, density_kgpm3, cd, cl, reference_area_m2, rhs):
+    """(thrust T (eq. 3-4), drag D, lift L (eq. 7-8), N) in air of that pressure and density,
+    with the tabulated coefficients cd, cl (scaled by the trajectory's factors here)."""
+    drag, lift = drag_lift_n(density_kgpm3, speed_mps, reference_area_m2, cd * rhs.cd_scale,
                              cl * rhs.cl_scale)
-    thrust = (thrust_n(rhs.thrust_vac_n, rhs.exit_area_m2, pressure) if rhs.thrust_vac_n > 0.0
+    thrust = (thrust_n(rhs.thrust_vac_n, rhs.exit_area_m2, pressure_pa) if rhs.thrust_vac_n > 0.0
               else 0.0)
     return thrust, drag, lift
 
 
 @kernel
-def derivatives(t_s, s, rhs):
+def derivatives(t_s, s, rhs, law_state, tables):
     """Time derivatives of the state s = (lambda, tau, h, V, gamma, psi, m) by eq. (1) at time
-    t_s, and the pitch theta(t) (eq. 2 or the law's): an 8-tuple, SI units and radians."""
+    t_s, and the pitch theta(t) (eq. 2 or the law's): an 8-tuple, SI units and radians. ``rhs``
+    is the segment's Rhs, ``law_state`` the law's parameters and guidance state
+    (physics.guidance.law_state), ``tables`` the batch's physics.state.Tables."""
     lat = s[LATITUDE]
     h = s[ALTITUDE]
     v = s[SPEED]
     gamma = s[FLIGHT_PATH_ANGLE]
     psi = s[HEADING]
-    env = rhs.tables.env
+    env = tables.env
     earth_radius = env[ENV_EARTH_RADIUS_M]
     omega = env[ENV_ROTATION_RATE_RADPS]
     r = earth_radius + h
     inv_r = 1.0 / r
     inv_m = 1.0 / s[MASS]
-    theta = pitch_angle_rad(rhs.law, rhs.params, rhs.gstate, t_s)
+    theta = law_pitch_rad(rhs.law, law_state, t_s)
     alpha = 0.0 if rhs.vertical else theta - gamma
-    thrust, drag, lift = forces_n(h, v, alpha, rhs)
+    _, pressure, density, sound = atmosphere(h, tables.atm, env[ENV_ATMOSPHERE_SPACING_M])
+    cd, cl = aero_coefficients_indexed(v / sound, alpha, tables.mach_grid, tables.mach_index,
+                                       tables.alpha_grid_deg, tables.alpha_index, tables.aero,
+                                       tables.mach_cubic)
+    thrust, drag, lift = forces_n(v, pressure, density, cd, cl, env[ENV_REFERENCE_AREA_M2], rhs)
     g = gravity_mps2(r, env[ENV_SURFACE_GRAVITY_MPS2], earth_radius)
 
     sin_g = math.sin(gamma)
@@ -123,10 +131,17 @@ def derivatives(t_s, s, rhs):
 
 
 @kernel
-def sensed_acceleration_mps2(t_s, s, rhs):
+def sensed_acceleration_mps2(t_s, s, rhs, law_state, tables):
     """|T + D + L| / m: what an accelerometer measures (eq. 1's non-gravitational forces)."""
-    alpha = pitch_angle_rad(rhs.law, rhs.params, rhs.gstate, t_s) - s[FLIGHT_PATH_ANGLE]
-    thrust, drag, lift = forces_n(s[ALTITUDE], s[SPEED], alpha, rhs)
+    h = s[ALTITUDE]
+    v = s[SPEED]
+    env = tables.env
+    alpha = law_pitch_rad(rhs.law, law_state, t_s) - s[FLIGHT_PATH_ANGLE]
+    _, pressure, density, sound = atmosphere(h, tables.atm, env[ENV_ATMOSPHERE_SPACING_M])
+    cd, cl = aero_coefficients_indexed(v / sound, alpha, tables.mach_grid, tables.mach_index,
+                                       tables.alpha_grid_deg, tables.alpha_index, tables.aero,
+                                       tables.mach_cubic)
+    thrust, drag, lift = forces_n(v, pressure, density, cd, cl, env[ENV_REFERENCE_AREA_M2], rhs)
     along = thrust * math.cos(alpha) - drag
     normal = thrust * math.sin(alpha) + lift
     return math.sqrt(along * along + normal * normal) / s[MASS]

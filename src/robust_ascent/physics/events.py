@@ -53,6 +53,9 @@ DENSE_ROOT_ITERATIONS = 20
 Step = namedtuple("Step", ["t", "dt", "start", "k1", "end", "k_end", "q", "classical"])
 """A step from state ``start`` at time t over dt to ``end``: its first and last stages k1 and
 k_end and dense-output term q (Dormand-Prince), and whether it was an RK4 step."""
+Crossing = namedtuple("Crossing", ["kind", "value", "g_start", "g_end"])
+"""An event met inside a step: its kind and value, and its condition at the step's start
+(> 0) and end (<= 0)."""
 
 
 @inline_kernel
@@ -96,10 +99,12 @@ def _narrow(bracket, x, f):
 
 
 @kernel
-def _dense_root(kind, value, g_start, g_end, step, planet, limit):
+def _dense_root(crossing, step, planet, limit):
     """The step length at which the condition reaches zero on the step's dense output:
     Illinois regula falsi on theta in [0, 1]."""
-    bracket = (0.0, 1.0, g_start, g_end, 0)
+    kind = crossing.kind
+    value = crossing.value
+    bracket = (0.0, 1.0, crossing.g_start, crossing.g_end, 0)
     theta = 1.0
     for _ in range(DENSE_ROOT_ITERATIONS):
         theta = _secant(bracket[0], bracket[1], bracket[2], bracket[3])
@@ -112,30 +117,33 @@ def _dense_root(kind, value, g_start, g_end, step, planet, limit):
 
 
 @kernel
-def locate(kind, value, g_start, g_end, step, rhs, tolerance, planet):
-    """(tau, state, k_end, q, evaluations) where event ``kind``'s condition reaches zero
-    inside ``step`` (g_start > 0 at its start, g_end <= 0 at its end): regula falsi on the step
-    length tau, each trial a step of the step's method from its start (rhs: the segment's
-    physics.eom.Rhs; tolerance: the adaptive method's). k_end and q are the last trial's, for
-    its dense output; evaluations counts the right-hand-side evaluations of the trials."""
+def locate(crossing, step, rhs, law_state, tables, tolerance, planet):
+    """(tau, state, k_end, q, evaluations) where the ``crossing`` event's condition reaches
+    zero inside ``step``: regula falsi on the step length tau, each trial a step of the step's
+    method from its start (rhs, law state, tables: physics.eom.derivatives's; tolerance: the
+    adaptive method's). k_end and q are the last trial's, for its dense output;
+    evaluations counts the right-hand-side evaluations of the trials."""
+    kind = crossing.kind
+    value = crossing.value
     iterations, limit = _limits(kind, value)
-    bracket = (0.0, step.dt, g_start, g_end, 0)
+    bracket = (0.0, step.dt, crossing.g_start, crossing.g_end, 0)
     trial = step.end
     k_end = step.k_end
     q = step.q
     if step.classical:
-        tau = _secant(0.0, step.dt, g_start, g_end)
+        tau = _secant(0.0, step.dt, crossing.g_start, crossing.g_end)
     else:
-        tau = _dense_root(kind, value, g_start, g_end, step, planet, limit)
+        tau = _dense_root(crossing, step, planet, limit)
     evaluations = 0
     for n in range(iterations):
         if n > 0:
             tau = _secant(bracket[0], bracket[1], bracket[2], bracket[3])
         if step.classical:
-            trial = rk4_step(step.t, tau, step.start, rhs)
+            trial = rk4_step(step.t, tau, step.start, rhs, law_state, tables)
             evaluations += RK4_EVALUATIONS
         else:
-            trial, k_end, _, q = dopri5_step(step.t, tau, step.start, step.k1, rhs, tolerance)
+            trial, k_end, _, q = dopri5_step(step.t, tau, step.start, step.k1, rhs, law_state,
+                                             tables, tolerance)
             evaluations += DOPRI5_EVALUATIONS
         f = condition(kind, value, trial, planet)
         bracket = _narrow(bracket, tau, f)

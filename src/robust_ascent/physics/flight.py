@@ -23,8 +23,12 @@ The steppers, as scipy's ``solve_ivp`` splits its solvers from the driver:
   ``cycle_rk4_max_s`` is one RK4 step; the history gets rows between steps from the dense
   output.
 
-Inputs and outputs travel in the namedtuple bundles below (module level, so that numba's
-on-disk cache keeps working); ``fly_batch`` fills ``Outputs``.
+The driver is one function, compiled once for each stepper (its ``adaptive`` argument is a
+literal), so that the RK4 flight carries none of Dormand-Prince's state and the other way
+round. Inputs and outputs travel in the namedtuple bundles below (module level, so that
+numba's on-disk cache keeps working); ``fly_batch`` fills ``Outputs``. Bundles that cross into
+a kernel hold scalars, or arrays only where they are taken out once (physics.eom.Rhs says
+why).
 """
 
 import math
@@ -32,14 +36,14 @@ from collections import namedtuple
 from enum import IntEnum
 
 import numpy as np
-from numba import prange
+from numba import literally, prange
 
 from robust_ascent.physics import peg
 from robust_ascent.physics.dopri5 import EVALUATIONS_PER_STEP as DOPRI5_EVALUATIONS
 from robust_ascent.physics.dopri5 import dense_state, dopri5_step
 from robust_ascent.physics.eom import Rhs, derivatives, sensed_acceleration_mps2
-from robust_ascent.physics.events import Event, Step, condition, locate
-from robust_ascent.physics.guidance import pitch_angle_rad, runs_guidance_cycle
+from robust_ascent.physics.events import Crossing, Event, Step, condition, locate
+from robust_ascent.physics.guidance import law_pitch_rad, law_state, runs_guidance_cycle
 from robust_ascent.physics.jit import inline_kernel, kernel, parallel_kernel
 from robust_ascent.physics.rk4 import EVALUATIONS_PER_STEP as RK4_EVALUATIONS
 from robust_ascent.physics.rk4 import rk4_step
@@ -100,7 +104,8 @@ CUTOFF_SIZE = 3
 Trajectories = namedtuple("Trajectories",
                           ["initial", "law", "params", "aero_scale", "cutoff"])
 """Per trajectory i: ``initial[i]`` (7,) the state at lift-off; ``law[i]`` and ``params[i]``
-its guidance law; ``aero_scale[i]`` = (C_D factor, C_L factor); ``cutoff[i]`` (CUTOFF_*)."""
+(PARAMETER_SIZE wide) its guidance law; ``aero_scale[i]`` = (C_D factor, C_L factor);
+``cutoff[i]`` (CUTOFF_*)."""
 
 Segments = namedtuple("Segments",
                       ["end", "thrust_vac", "exit_area", "mdot", "mass_drop", "vertical"])
@@ -159,35 +164,38 @@ def check_state(s, vertical):
 
 
 @inline_kernel
-def _row(record, history, i, n, t, s, rhs):
+def _row(record, history, i, n, t, s, law, steering):
     """Row n of trajectory i's history (time, state, pitch), written when recording and there
     is room; returns n + 1 (rows are counted either way)."""
     if record and n < history.shape[1]:
         history[i, n, 0] = t
         for j in range(STATE_SIZE):
             history[i, n, j + 1] = s[j]
-        history[i, n, PITCH_COLUMN] = pitch_angle_rad(rhs.law, rhs.params, rhs.gstate, t)
+        history[i, n, PITCH_COLUMN] = law_pitch_rad(law, steering, t)
     return n + 1
 
 
 @inline_kernel
-def segment_rhs(i, k, traj, segs, tables, gstate, holding):
+def segment_rhs(i, k, traj, segs, holding):
     """The right-hand side's constants (physics.eom.Rhs) of trajectory i in segment k."""
     return Rhs(segs.thrust_vac[i, k], segs.exit_area[i, k], segs.mdot[i, k],
-               segs.vertical[i, k], holding, traj.law[i], traj.params[i], gstate, tables,
-               traj.aero_scale[i, 0], traj.aero_scale[i, 1])
+               segs.vertical[i, k], holding, traj.law[i], traj.aero_scale[i, 0],
+               traj.aero_scale[i, 1])
 
 
 @inline_kernel
 def released(rhs):
     """``rhs`` with the heading hold released."""
     return Rhs(rhs.thrust_vac_n, rhs.exit_area_m2, rhs.mass_flow_kgps, rhs.vertical, False,
-               rhs.law, rhs.params, rhs.gstate, rhs.tables, rhs.cd_scale, rhs.cl_scale)
+               rhs.law, rhs.cd_scale, rhs.cl_scale)
 
 
 @kernel
-def fly_one(i, traj, segs, burns, tables, numerics, record, out):
-    """Fly trajectory i with ``numerics`` (a Numerics bundle); results into ``out``."""
+def fly_one(i, traj, segs, burns, tables, numerics, out, adaptive):
+    """Fly trajectory i with ``numerics`` (a Numerics bundle); results into ``out``, whose
+    history rows are written when its buffer has room for them (a (1, 1, 9) stub: not
+    recorded, but counted). ``adaptive`` (a literal: the flight is compiled once for each
+    stepper, so that neither carries the other's work) chooses Dormand-Prince over RK4."""
     initial = traj.initial
     s = (initial[i, 0], initial[i, 1], initial[i, 2], initial[i, 3], initial[i, 4],
          initial[i, 5], initial[i, 6])
@@ -202,7 +210,8 @@ def fly_one(i, traj, segs, burns, tables, numerics, record, out):
     cut_kind = int(traj.cutoff[i, CUTOFF_KIND])
     cut_value = traj.cutoff[i, CUTOFF_VALUE]
     cut_armed_at = traj.cutoff[i, CUTOFF_ARMED_AT]
-    adaptive = numerics.method == DOPRI5
+    literally(adaptive)
+    record = out.history.shape[1] > 1
     tolerance = numerics.tolerance
     planet = planet_of(tables.env)
     history = out.history
@@ -220,27 +229,28 @@ def fly_one(i, traj, segs, burns, tables, numerics, record, out):
     k1 = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
     k7 = k1
     q = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
-    rhs = segment_rhs(i, 0, traj, segs, tables, gs, holding)
-    n_rec = _row(record, history, i, n_rec, t, s, rhs)
+    params = traj.params[i]
+    steering = law_state(params, gs)  # the law's row and guidance state, passed by value
+    n_rec = _row(record, history, i, n_rec, t, s, law, steering)
     for k in range(segs.end.shape[1]):
         tb = segs.end[i, k]
-        rhs = segment_rhs(i, k, traj, segs, tables, gs, holding)
+        rhs = segment_rhs(i, k, traj, segs, holding)
         vert = rhs.vertical
         fresh = False  # k1 is f(t, s) of this segment's right-hand side
         while before(t, tb):
             te = tb
-            guided = False
+            steered = False
             if guided_law and not vert:
                 if not before(t, gs[peg.GS_NEXT]):
-                    accel = sensed_acceleration_mps2(t, s, rhs)
-                    peg.update(t, s, traj.params[i], gs, accel, guide, planet)
+                    accel = sensed_acceleration_mps2(t, s, rhs, steering, tables)
+                    peg.update(t, s, params, gs, accel, guide, planet)
+                    steering = law_state(params, gs)
                     if record and 0 < n_rec <= history.shape[1]:
                         # the row at t shows the pitch as flown from t on
-                        history[i, n_rec - 1, PITCH_COLUMN] = pitch_angle_rad(
-                            law, rhs.params, gs, t)
+                        history[i, n_rec - 1, PITCH_COLUMN] = law_pitch_rad(law, steering, t)
                     fresh = False
                 te = min(tb, gs[peg.GS_NEXT])
-                guided = gs[peg.GS_ACTIVE] != 0.0
+                steered = gs[peg.GS_ACTIVE] != 0.0
             armed = cut_kind != Event.NONE and not vert and not before(t, cut_armed_at)
             if armed:
                 if not math.isfinite(g0):  # the last step's end value serves as the next start
@@ -252,19 +262,19 @@ def fly_one(i, traj, segs, burns, tables, numerics, record, out):
                 te = min(te, cut_armed_at)
             if adaptive:
                 dt = fit_step(h, te - t)
-                classical = guided and dt == te - t and dt <= numerics.cycle_rk4_max_s
+                classical = steered and dt == te - t and dt <= numerics.cycle_rk4_max_s
             else:
                 dt = (te - t) / step_count(te - t, numerics.step_s)
                 classical = True
             if classical:
-                new = rk4_step(t, dt, s, rhs)
+                new = rk4_step(t, dt, s, rhs, steering, tables)
                 evaluations += RK4_EVALUATIONS
                 fresh = False
             else:
                 if not fresh:
-                    k1 = derivatives(t, s, rhs)
+                    k1 = derivatives(t, s, rhs, steering, tables)
                     evaluations += 1
-                new, k7, err, q = dopri5_step(t, dt, s, k1, rhs, tolerance)
+                new, k7, err, q = dopri5_step(t, dt, s, k1, rhs, steering, tables, tolerance)
                 evaluations += DOPRI5_EVALUATIONS
                 if not err <= 1.0 and dt > MIN_STEP_S:
                     steps += 1
@@ -300,8 +310,9 @@ def fly_one(i, traj, segs, burns, tables, numerics, record, out):
             k_end = k7
             if kind != Event.NONE:
                 step = Step(t, dt, s, k1, new, k7, q, classical)
-                dt, new, k_end, q, used = locate(kind, value, g_start, g_end, step, rhs,
-                                                 tolerance, planet)
+                crossing = Crossing(kind, value, g_start, g_end)
+                dt, new, k_end, q, used = locate(crossing, step, rhs, steering, tables, tolerance,
+                                                 planet)
                 evaluations += used
                 if kind == Event.HOLD_RELEASE:
                     holding = False
@@ -316,13 +327,13 @@ def fly_one(i, traj, segs, burns, tables, numerics, record, out):
                 for j in range(1, rows if record else 1):
                     theta = j / rows
                     n_rec = _row(record, history, i, n_rec, t + theta * dt,
-                                 dense_state(theta, s, new, k1, k_end, dt, q), rhs)
+                                 dense_state(theta, s, new, k1, k_end, dt, q), law, steering)
             if fresh:
                 k1 = k7  # first same as last: the next step's first stage
             s = new
             g0 = g1  # NaN unless the step ended with the condition evaluated on its state
             t = t + dt if before(t + dt, te) or cut else te
-            n_rec = _row(record, history, i, n_rec, t, s, rhs)
+            n_rec = _row(record, history, i, n_rec, t, s, law, steering)
             code = check_state(s, vert)
             if code != Status.OK or cut:
                 break
@@ -331,7 +342,7 @@ def fly_one(i, traj, segs, burns, tables, numerics, record, out):
         drop = segs.mass_drop[i, k]
         if drop != 0.0:
             s = (s[0], s[1], s[2], s[3], s[4], s[5], s[MASS] - drop)
-            n_rec = _row(record, history, i, n_rec, t, s, rhs)
+            n_rec = _row(record, history, i, n_rec, t, s, law, steering)
     if code == Status.OK and cut_kind != Event.NONE and not cut:
         code = Status.DEPLETED
     for j in range(STATE_SIZE):
@@ -344,11 +355,16 @@ def fly_one(i, traj, segs, burns, tables, numerics, record, out):
 
 
 @parallel_kernel
-def fly_batch(traj, segs, burns, tables, numerics, record, out):
-    """Fly N trajectories in parallel; results are written into the ``out`` bundle. Threads
-    take trajectories in small chunks (``simulate.run_kernel`` sets numba's chunk size), so
+def fly_batch(traj, segs, burns, tables, numerics, out):
+    """Fly N trajectories in parallel with ``numerics.method``; results are written into the
+    ``out`` bundle (with histories where its buffer holds rows: ``empty_outputs``). Threads
+    take trajectories in small chunks (``plan.run_kernel`` sets numba's chunk size), so
     flights of different lengths balance."""
-    for i in prange(traj.initial.shape[0]):
-        # the index as int64: numba types a prange index as uint64 in the parallel loop and
-        # int64 outside it, which would compile the flight twice
-        fly_one(np.int64(i), traj, segs, burns, tables, numerics, record, out)
+    # the index as int64: numba types a prange index as uint64 in the parallel loop and int64
+    # outside it, which would compile each flight twice more
+    if numerics.method == DOPRI5:
+        for i in prange(traj.initial.shape[0]):
+            fly_one(np.int64(i), traj, segs, burns, tables, numerics, out, True)
+    else:
+        for i in prange(traj.initial.shape[0]):
+            fly_one(np.int64(i), traj, segs, burns, tables, numerics, out, False)

@@ -1,7 +1,11 @@
 """Guidance laws: pitch angle theta(t) above the local horizontal; alpha = theta - gamma.
 
 A law is an integer code, a row of parameters and, for closed-loop laws, a row of guidance
-state that the integrator updates on the guidance cycle (physics/peg.py). The integrator calls
+state that the integrator updates on the guidance cycle (physics/peg.py); ``params`` and
+``gstate`` below may be arrays or tuples of floats. The flight hands them on joined, as one
+tuple (``law_state``: the row zero-padded to PARAMETER_SIZE, then the GS_SIZE state), which
+numba passes by value at little cost (the GS_COMMAND_SIZE leading entries of the state are
+all the command reads). The integrator calls
 one dispatch function, ``pitch_angle_rad``, and never changes when a law is added: add a code,
 a branch here and a law class in robust_ascent.guidance (docs/extending.md).
 
@@ -17,14 +21,19 @@ Parameter rows (seconds and radians):
 import math
 
 import numpy as np
+from numba.np.unsafe.ndarray import to_fixed_tuple
 
 from robust_ascent.physics import peg
 from robust_ascent.physics.jit import inline_kernel
+from robust_ascent.physics.peg import GS_COMMAND_SIZE
 
 PAPER_PITCH = 0
 PAPER_FINAL_PITCH = 1
 LINEAR_TANGENT = 2
 CLOSED_LOOP = 3
+
+PARAMETER_SIZE = 12
+"""Width of the kernel's parameter rows (a law's row is zero-padded to it)."""
 
 HALF_PI = 0.5 * np.pi
 
@@ -99,3 +108,20 @@ def pitch_angle_rad(law: int, params: np.ndarray, gstate: np.ndarray, t_s: float
     if law == CLOSED_LOOP:
         return closed_loop_pitch_rad(t_s, params, gstate)
     return np.nan  # unknown law: the trajectory reports 'diverged' rather than crash the batch
+
+
+@inline_kernel
+def law_pitch_rad(law: int, law_state: tuple, t_s: float) -> float:
+    """``pitch_angle_rad`` of a law state: the parameter row and the guidance command's state
+    joined in one tuple of floats (``law_state``), the form in which the flight hands them on."""
+    params, command = law_state[:PARAMETER_SIZE], law_state[PARAMETER_SIZE:]
+    return pitch_angle_rad(law, params, command, t_s)  # type: ignore[arg-type]
+
+
+@inline_kernel
+def law_state(params: np.ndarray, gstate: np.ndarray) -> tuple:
+    """The parameter row (PARAMETER_SIZE wide) and the state the guidance command reads
+    (the GS_COMMAND_SIZE leading entries of ``gstate``) as one tuple of floats."""
+    row: tuple = to_fixed_tuple(params, PARAMETER_SIZE)  # type: ignore[call-arg]
+    command: tuple = to_fixed_tuple(gstate[:GS_COMMAND_SIZE], GS_COMMAND_SIZE)
+    return row + command

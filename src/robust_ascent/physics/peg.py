@@ -59,6 +59,8 @@ GS_NEXT = 6  # time of the next cycle
 GS_ITERATIONS = 7  # Newton iterations of the last cycle (diagnostics)
 GS_SATURATED = 8  # cycles whose command asked for |sin(theta)| > 1 (clipped to +-90 deg)
 GS_SIZE = 9
+GS_COMMAND_SIZE = GS_ACTIVE + 1
+"""The leading entries of the state that the pitch command reads (physics.guidance)."""
 
 FIRST_ITERATIONS = 30
 CYCLE_ITERATIONS = 6

@@ -46,7 +46,7 @@ def write_montecarlo_outputs(mc: MonteCarloResult, config: Config, folder: Path,
         "law": np.array(mc.law.name),
         "seed": np.array(mc.seed),
         "sampler": np.array(mc.sampler),
-        "status": np.array(result.status),
+        "status": result.status_names(),
     }
     arrays["velocity_frame"] = np.array(config.target.velocity_frame)  # the target's frame
     for key in ("time_s", "altitude_m", "speed_mps", "flight_path_angle_deg",

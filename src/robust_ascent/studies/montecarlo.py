@@ -3,6 +3,7 @@ the uncertainty model, and summarise the terminal states (eq. 13-14 and more).""
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from collections import deque
@@ -240,8 +241,7 @@ def run_montecarlo(
         summary["payload_capability_kg"] = (capability.payload_kg
                                             if math.isfinite(capability.payload_kg) else None)
         summary["payload_capability"] = strict_json(capability.as_json())
-    object.__setattr__(mc, "summary", summary)
-    return mc
+    return dataclasses.replace(mc, summary=summary)
 
 
 def _check_settings(samples: int, sampler: str, seed: int, chunk_size: int,
@@ -342,8 +342,8 @@ def summarize(mc: MonteCarloResult, config: Config,
         "seed": mc.seed,
         "sampler": mc.sampler,
         "failed": int(np.count_nonzero(~ok)),
-        "failed_by_status": {name: int(np.count_nonzero(np.array(mc.result.status) == name))
-                             for name in sorted(set(mc.result.status)) if name != "ok"},
+        "failed_by_status": {name: count for name, count
+                             in sorted(mc.result.status_counts().items()) if name != "ok"},
         "law": mc.law.name,
         "design": mc.law.design_dict(mc.design),
         "velocity_frame": config.target.velocity_frame,
@@ -365,7 +365,7 @@ def summarize(mc: MonteCarloResult, config: Config,
     summary["altitude_m"]["std_ci95"] = [low, high]
     if mc.propellant_left_kg is not None:
         summary["propellant_left_kg"] = describe(mc.propellant_left_kg[ok], None)
-        flown = ok | (np.array(mc.result.status) == "depleted")  # a depleted flight has 0 left
+        flown = ok | mc.result.depleted  # a depleted flight has 0 left
         nominal_left = mc.nominal.propellant_left_kg
         summary["reserve"] = reserve_statistics(
             mc.propellant_left_kg[flown],
@@ -376,7 +376,7 @@ def summarize(mc: MonteCarloResult, config: Config,
     summary["reached"] = {name: describe(values[reached], target) for name, (values, target)
                           in quantities(config, mc.result).items()
                           if name in ("altitude_m", "speed_mps", "flight_path_angle_deg")}
-    depleted = np.array(mc.result.status) == "depleted"
+    depleted = mc.result.depleted
     if np.any(depleted):
         # the shortfall of the flights that ran dry before their cut-off
         summary["depleted"] = {name: describe(values[depleted], target) for name, (values, target)
