@@ -53,6 +53,7 @@ from robust_ascent.physics.state import (
     MASS,
     SPEED,
     STATE_SIZE,
+    Tables,
     planet_of,
 )
 from robust_ascent.physics.step_control import (
@@ -354,17 +355,25 @@ def fly_one(i, traj, segs, burns, tables, numerics, out, adaptive):
     out.steps[i] = steps
 
 
-@parallel_kernel
-def fly_batch(traj, segs, burns, tables, numerics, out):
+def fly_batch(traj: Trajectories, segs: Segments, burns: NominalBurns, tables: Tables,
+              numerics: Numerics, out: Outputs) -> None:
     """Fly N trajectories in parallel with ``numerics.method``; results are written into the
     ``out`` bundle (with histories where its buffer holds rows: ``empty_outputs``). Threads
     take trajectories in small chunks (``plan.run_kernel`` sets numba's chunk size), so
-    flights of different lengths balance."""
-    # the index as int64: numba types a prange index as uint64 in the parallel loop and int64
-    # outside it, which would compile each flight twice more
-    if numerics.method == DOPRI5:
-        for i in prange(traj.initial.shape[0]):
-            fly_one(np.int64(i), traj, segs, burns, tables, numerics, out, True)
-    else:
-        for i in prange(traj.initial.shape[0]):
-            fly_one(np.int64(i), traj, segs, burns, tables, numerics, out, False)
+    flights of different lengths balance. Each stepper's flight compiles on its first use."""
+    batch = _fly_batch_adaptive if numerics.method == DOPRI5 else _fly_batch_fixed
+    batch(traj, segs, burns, tables, numerics, out)
+
+
+# the index as int64: numba types a prange index as uint64 in the parallel loop and int64
+# outside it, which would compile each flight twice more
+@parallel_kernel
+def _fly_batch_adaptive(traj, segs, burns, tables, numerics, out):
+    for i in prange(traj.initial.shape[0]):
+        fly_one(np.int64(i), traj, segs, burns, tables, numerics, out, True)
+
+
+@parallel_kernel
+def _fly_batch_fixed(traj, segs, burns, tables, numerics, out):
+    for i in prange(traj.initial.shape[0]):
+        fly_one(np.int64(i), traj, segs, burns, tables, numerics, out, False)
