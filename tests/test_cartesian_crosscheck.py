@@ -10,8 +10,9 @@ model's hold rule is checked on its own (test_hold_rule_keeps_heading).
 
 A second flight checks the cut-off path: the linear-tangent law (evaluated by the Cartesian
 model itself) with the engines cut at a target inertial speed, the cut-off located by each
-integrator (the Cartesian model's solve_ivp event on |v_rel + omega x r| in ECEF, the
-kernel's regula falsi inside its RK4 step, the reference's solve_ivp event on eq. 1's state).
+integrator (the Cartesian model's solve_ivp event on |v_rel + omega x r| in ECEF; the
+flight driver's Illinois locator, physics.events.locate, inside an RK4 step for the kernel and
+inside a Dormand-Prince step at tolerance 1e-12 for the reference path).
 """
 
 from __future__ import annotations
@@ -59,8 +60,9 @@ DESIGNS = np.array([
 TOL_H_M = 10.0
 TOL_V_MPS = 0.1
 TOL_GAMMA_DEG = 1e-3
-# Adaptive against adaptive (both DOP853, rtol 1e-11) the two formulations agree to about
-# 3e-3 m, 1e-5 m/s and 1e-7 deg, so they are held ~30x tighter than the kernel: a sign flip of
+# Against the reference path (the flight driver, Dormand-Prince 5(4) at tolerance 1e-12; the
+# Cartesian model: DOP853, rtol 1e-11) the two formulations agree to 2.1e-3 m, 4.3e-6 m/s and
+# 5.7e-8 deg (measured 2026-12-17), so they are held ~30x tighter than the kernel: a sign flip of
 # the smallest rotating term (latitude-dependent centrifugal part of d(gamma)/dt: 46 m,
 # 2.5e-3 deg) fails this by orders of magnitude.
 TOL_REF_H_M = 0.1
@@ -245,10 +247,11 @@ CUTOFF_DESIGN = [153.54, 365.49, 27.0, -15.0]
 TOL_CUTOFF_TIME_S = 1e-3
 TOL_CUTOFF_MASS_KG = 1.0
 TOL_CUTOFF_INERTIAL_V_MPS = 1e-4
-# Against the adaptive reference (same plan, eq. 1, DOP853 at rtol 1e-11, solve_ivp's event
-# finder): measured time 8e-9 s, altitude 1.2e-3 m, speed 1e-7 m/s (inertial 2e-12 m/s),
-# gamma 2.7e-8 deg, mass 1.5e-5 kg. Held to 1e-6 s (125x) and 2e-3 kg (1e-6 s of flow,
-# 130x); altitude, speed and angles keep the reference tolerances above (80x, 1000x, 370x).
+# Against the reference path (same plan, eq. 1, Dormand-Prince at tolerance 1e-12, the cut-off
+# located by physics.events.locate): measured 2026-12-17 time 2.2e-7 s, altitude 1.3e-3 m,
+# speed 9e-8 m/s (inertial 8e-12 m/s), gamma 7.7e-8 deg, mass 4.1e-4 kg. Held to 1e-6 s (4.5x)
+# and 2e-3 kg (1e-6 s of flow, 5x); altitude, speed and angles keep the reference tolerances
+# above (75x, 1000x, 130x).
 TOL_REF_CUTOFF_TIME_S = 1e-6
 TOL_REF_CUTOFF_MASS_KG = 2e-3
 

@@ -138,7 +138,8 @@ LT_DESIGN = (153.54, 365.49, 27.0, -15.0)
 def test_speed_cutoff_is_located_on_its_condition(config):
     """Linear tangent with an inertial-speed cut-off at 7750 m/s: the kernel ends within
     1e-6 relative of the condition (the locator's tolerance is 1e-9) and within 1e-3 s of
-    the reference path's solve_ivp event; the mass is what is left, to 1 kg."""
+    the reference path's cut-off (the same locator in a Dormand-Prince step at tolerance 1e-12);
+    the mass is what is left, to 1 kg."""
     cfg = _with(with_law(config, "linear-tangent"), flight_end="speed", speed=7750.0)
     fast = simulate(cfg, [LT_DESIGN])
     slow = simulate_reference(cfg, [LT_DESIGN])

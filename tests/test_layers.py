@@ -38,9 +38,11 @@ LAYERS: tuple[tuple[str, ...], ...] = (
 )
 """Bottom to top; a module belongs to the layer of the longest prefix that names it."""
 DEFERRED = ("matplotlib", "dask", "distributed", "SALib")
-"""Heavy optional libraries a function may import where it needs them (with a comment)."""
+"""Heavy optional libraries a function may import where it needs them, with a comment that
+starts "# deferred" and says why."""
 PLATFORM_OPTIONAL = ("fcntl",)
-"""Standard modules missing on some platforms: imported where their absence is handled."""
+"""Standard modules missing on some platforms: imported where their absence is handled (with
+any comment saying so)."""
 PHYSICS_MAY_IMPORT = ("robust_ascent.physics", "numpy", "numba", "scipy",
                       *sorted(sys.stdlib_module_names))
 """The kernels' world: themselves, the numerical libraries and the standard library (no
@@ -56,7 +58,7 @@ class Edge:
     path: Path
     line: int
     local: bool
-    commented: bool
+    comment: str
 
     def __str__(self) -> str:
         where = "in a function" if self.local else "at module level"
@@ -101,20 +103,26 @@ def import_edges() -> list[Edge]:
                 names = [f"{base}.{alias.name}" for alias in node.names]
             else:
                 continue
-            commented = "#" in lines[node.lineno - 1] or _comment_above(lines, node.lineno)
+            comment = _comment_of(lines, node.lineno)
             for name in names:
                 target = _resolve(name, modules) if name.startswith("robust_ascent") else name
                 edges.append(Edge(importer, target, path, node.lineno,
-                                  node.lineno in local_lines, commented))
+                                  node.lineno in local_lines, comment))
     return edges
 
 
-def _comment_above(lines: list[str], lineno: int) -> bool:
-    """A comment on the line above the import, or above the run of imports it belongs to."""
+def _comment_of(lines: list[str], lineno: int) -> str:
+    """The import's comment: on its own line, else on the line above it or above the run of
+    imports it belongs to ("" when there is none)."""
+    own = lines[lineno - 1]
+    if "#" in own:
+        return own[own.index("#"):]
     i = lineno - 2
     while i >= 0 and lines[i].strip().startswith(("import ", "from ")):
+        if "#" in lines[i]:
+            return lines[i][lines[i].index("#"):]
         i -= 1
-    return i >= 0 and lines[i].strip().startswith("#")
+    return lines[i].strip() if i >= 0 and lines[i].strip().startswith("#") else ""
 
 
 def layer_of(module: str) -> int:
@@ -175,10 +183,14 @@ def upward(edges: list[Edge]) -> list[Edge]:
 
 
 def misplaced_local_imports(edges: list[Edge]) -> list[Edge]:
-    """Imports inside functions that do not defer a heavy optional library, or do without a
-    comment saying so."""
-    allowed = DEFERRED + PLATFORM_OPTIONAL
-    return [e for e in edges if e.local and not (e.imported.startswith(allowed) and e.commented)]
+    """Imports inside functions that do not defer a heavy optional library with a comment
+    "# deferred: why", or a platform-optional module with a comment."""
+    def allowed(e: Edge) -> bool:
+        if e.imported.startswith(DEFERRED):
+            return e.comment.startswith("# deferred")
+        return e.imported.startswith(PLATFORM_OPTIONAL) and e.comment != ""
+
+    return [e for e in edges if e.local and not allowed(e)]
 
 
 EDGES = import_edges()
@@ -236,18 +248,24 @@ def test_the_report_flies_nothing():
 
 def test_the_checks_catch_an_injected_circle_and_an_upward_import():
     """The checks themselves: a kernel importing a study (up five layers) and that study's own
-    imports close a circle; both are reported, and so is a function-local import of it."""
+    imports close a circle; both are reported, and so is a function-local import of it, or of
+    matplotlib without a "# deferred" comment."""
     path = PACKAGE / "physics" / "eom.py"
     injected = [*EDGES,
                 Edge("robust_ascent.physics.eom", "robust_ascent.studies.montecarlo", path, 1,
-                     False, False),
+                     False, ""),
                 Edge("robust_ascent.physics.eom", "robust_ascent.studies.montecarlo", path, 2,
-                     True, True)]
+                     True, "# deferred: to break the circle"),
+                Edge("robust_ascent.physics.eom", "matplotlib.pyplot", path, 3, True,
+                     "# plotting"),
+                Edge("robust_ascent.physics.eom", "matplotlib.pyplot", path, 4, True,
+                     "# deferred: slow to import")]
     found = circles(injected)
     assert any({"robust_ascent.physics.eom", "robust_ascent.studies.montecarlo"} <= set(c)
                for c in found)
     assert any(e.importer == "robust_ascent.physics.eom" for e in upward(injected))
-    assert any(e.line == 2 for e in misplaced_local_imports(injected))
+    misplaced = {e.line for e in misplaced_local_imports(injected)}
+    assert {2, 3} <= misplaced and 4 not in misplaced  # a heavy library needs "# deferred"
 
 
 @pytest.mark.parametrize("module", [

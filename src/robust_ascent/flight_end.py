@@ -51,6 +51,11 @@ class FlightEnd:
     coasts: bool = False
     needs_inertial_target: bool = False
 
+    def __post_init__(self) -> None:
+        if self.cutoff is not None and self.at_tf:
+            raise ValueError(f"flight_end '{self.name}': a cut-off ends the flight, or the last "
+                             "engine stop does; it cannot also end at tf")
+
     def end_time_s(self, tf_s: np.ndarray | None, last_stop_s: np.ndarray) -> np.ndarray:
         """(N,) the end of flight, from the design's tf (None: the law has none) and the last
         engine stop."""

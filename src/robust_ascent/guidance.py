@@ -62,7 +62,6 @@ class LawFlight:
     staging_time_s: np.ndarray  # (N,) t1, "the time of the first staging" (eq. 2)
     final_time_s: np.ndarray | None  # (N,) tf of the pitch program; None: none (closed loop)
     cutoff: np.ndarray  # (N, CUTOFF_SIZE) the armed cut-off (physics.flight.CUTOFF_*)
-    guided: bool  # re-solved on a guidance cycle: the plan gives it the nominal burns
 
     @property
     def has_cutoff(self) -> bool:
@@ -79,6 +78,8 @@ class GuidanceLaw:
     settings: tuple[str, ...] = ()
     """Fields of the config's ``[guidance]`` table that belong to this law."""
     closed_loop: bool = False
+    """Re-solved on a guidance cycle (physics.guidance.runs_guidance_cycle names its code): the
+    plan gives it the nominal vehicle's burns."""
     needs_inertial_target: bool = False
     summary: str = ""
 
@@ -123,8 +124,14 @@ class GuidanceLaw:
     def default_design(self, config: Any) -> np.ndarray:
         """Each variable's default, or the mission's basic design of its name."""
         basic = config.mission.basic_design
-        return np.array([getattr(basic, v.name) if v.default is None else v.default
-                         for v in self.variables], dtype=float)
+        values = []
+        for v in self.variables:
+            if v.default is None and not hasattr(basic, v.name):
+                raise DesignError(f"law '{self.name}': design variable {v.name} has no default "
+                                  "and mission.basic_design none of that name; give it one "
+                                  "(DesignVariable.default) or set guidance.design")
+            values.append(getattr(basic, v.name) if v.default is None else v.default)
+        return np.array(values, dtype=float)
 
     # --- validity -------------------------------------------------------------------------
     def rules(self, designs: np.ndarray, config: Any) -> list[tuple[np.ndarray, str, str]]:
@@ -179,8 +186,7 @@ class GuidanceLaw:
             pitch_events_s=self._pitch_events_s(x, config),
             staging_time_s=self._staging_time_s(x, config),
             final_time_s=self._final_time_s(x),
-            cutoff=np.ascontiguousarray(self._cutoff(x, config)),
-            guided=self.closed_loop)
+            cutoff=np.ascontiguousarray(self._cutoff(x, config)))
 
     def _parameters(self, designs: np.ndarray, config: Any) -> np.ndarray:
         """(N, P) the kernel's parameter rows (physics.guidance)."""
@@ -192,11 +198,22 @@ class GuidanceLaw:
 
     def _staging_time_s(self, designs: np.ndarray, config: Any) -> np.ndarray:
         """(N,) t1, "the time of the first staging" (eq. 2): when elements with separation =
-        "t1" leave. The design's t1_s; a law without one says its own."""
-        return designs[:, self.design_names.index("t1_s")]
+        "t1" leave. The design's t1_s; a law without one must say its own where the vehicle
+        has such elements."""
+        if "t1_s" in self.design_names:
+            return designs[:, self.design_names.index("t1_s")]
+        staged = [e.name for e in config.vehicle.elements if e.separation == "t1"]
+        if staged:
+            raise DesignError(f"law '{self.name}' has no t1_s, but element '{staged[0]}' "
+                              "separates at t1: give that element a separation time, or give "
+                              "the law a _staging_time_s")
+        return np.full(designs.shape[0], np.inf)
 
     def _final_time_s(self, designs: np.ndarray) -> np.ndarray | None:
-        """tf of the pitch program, or None where the law has none."""
+        """tf of the pitch program (its tf_s), or None where the law has none: the flight
+        then ends at the last engine stop, or at its cut-off."""
+        if "tf_s" not in self.design_names:
+            return None
         return designs[:, self.design_names.index("tf_s")]
 
     def _cutoff(self, designs: np.ndarray, config: Any) -> np.ndarray:
@@ -351,9 +368,6 @@ class ClosedLoop(GuidanceLaw):
                 (t1 + delay >= stop, "t1_s",
                  f"(+ handover_delay_s = {delay:g} s) must come before the last engine stops "
                  f"({np.nanmin(stop):.2f} s): guidance needs thrust to steer")]
-
-    def _final_time_s(self, designs: np.ndarray) -> np.ndarray | None:
-        return None
 
     def _parameters(self, designs: np.ndarray, config: Any) -> np.ndarray:
         n = designs.shape[0]

@@ -148,7 +148,7 @@ def compile_plan(
     n = x.shape[0]
     el = elements if elements is not None else ElementArrays.nominal(config, n)
     segments, separation = _segments(config, answer, el)
-    burns = _nominal_burns(config, answer)
+    burns = _nominal_burns(config, law, answer)
     if launch_azimuth_deg is None:
         orbit = config.mission.target.orbit
         launch_azimuth_deg = (
@@ -218,7 +218,9 @@ def _segments(config: Config, answer: LawFlight, el: ElementArrays
                                     el.mass_flow_kgps, answer.staging_time_s)
     off = np.minimum(burn, sep)
     end = FLIGHT_ENDS[config.mission.flight_end]
-    t_end = end.end_time_s(answer.final_time_s, last_stop_s(burn, sep))
+    # an armed cut-off ends the flight, or the last engine stop does ('depleted'): never tf
+    tf = None if answer.has_cutoff else answer.final_time_s
+    t_end = end.end_time_s(tf, last_stop_s(burn, sep))
     burn_in_flight = np.where(burn < sep, burn, np.inf)  # a separated element's burnout is moot
     events = np.concatenate(
         [answer.pitch_events_s, ign, burn_in_flight, sep, t_end[:, None]], axis=1)
@@ -251,11 +253,11 @@ def _segments(config: Config, answer: LawFlight, el: ElementArrays
     return segments, sep
 
 
-def _nominal_burns(config: Config, answer: LawFlight) -> flight.NominalBurns:
+def _nominal_burns(config: Config, law: GuidanceLaw, answer: LawFlight) -> flight.NominalBurns:
     """What guidance knows of the vehicle: the nominal segments' end times, exhaust speeds
     and m / mdot at each segment's start (a (N, 1) stub for laws that need none)."""
     n = answer.designs.shape[0]
-    if not answer.guided:
+    if not law.closed_loop:
         zero = np.zeros((n, 1))
         return flight.NominalBurns(end=zero, exhaust_speed=zero, tau_start=zero)
     el = ElementArrays.nominal(config, n)
@@ -277,7 +279,7 @@ def run_kernel(plan: FlightPlan, *, history: bool = False, threads: int | None =
                ) -> flight.Outputs:
     """The raw kernel outputs (``physics.flight.Outputs``): final states (N, 7), final times,
     status codes, guidance states, and the history buffer with each trajectory's row count
-    (a (1, 1, 9) stub without history).
+    (a (1, 0, 9) stub without history).
 
     ``threads`` caps numba's threads for this call (restored afterwards).
     """
@@ -295,6 +297,9 @@ def run_kernel(plan: FlightPlan, *, history: bool = False, threads: int | None =
             rows = int(out.history_count.max())
         out = flight.empty_outputs(plan.size, rows if history else 0)
         _fly(plan, out)
+        if history and int(out.history_count.max()) > rows:  # a bound that did not hold
+            raise RuntimeError(f"history rows {int(out.history_count.max())} exceed the buffer "
+                               f"of {rows}: FlightPlan.max_steps is wrong")
     finally:
         numba.set_parallel_chunksize(chunk)
         numba.set_num_threads(previous)

@@ -95,3 +95,17 @@ def nominal_last_stop_s(elements: Sequence[Any], staging_time_s: np.ndarray) -> 
                     for e in elements], (t1.size, 1))
     _, burn, sep = element_events(elements, propellant, flow, t1)
     return last_stop_s(burn, sep)
+
+
+def staged_at_t1(elements: Sequence[Any]) -> list[tuple[str, float, float]]:
+    """(name, nominal burnout time s, dry mass kg) of each element that separates at t1 ("the
+    time of the first staging" of eq. 2) and ignites at a known time: eq. (3)-(6) carry it,
+    burnt out, until t1 when t1 comes after its burnout."""
+    found = []
+    for element in elements:
+        if element.separation != "t1" or element.ignites_after is not None:
+            continue
+        ignition = 0.0 if element.ignition == "liftoff" else float(element.ignition)
+        found.append((element.name, ignition + element.propellant_mass_kg
+                      / element.mass_flow_kgps, element.dry_mass_kg))
+    return found

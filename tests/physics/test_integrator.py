@@ -9,6 +9,7 @@ import math
 import numpy as np
 import pytest
 
+from robust_ascent.config import with_law
 from robust_ascent.physics import state
 from robust_ascent.plan import compile_plan, run_kernel, with_method, with_step
 from robust_ascent.reference import reference_outputs
@@ -195,6 +196,32 @@ def test_heading_is_held_near_vertical_then_released(config):
     high = gamma > math.radians(89.0)
     assert np.all(psi[high] == psi[0])
     assert np.any(psi[~high] != psi[0])
+
+
+# Measured 2026-12-17 over these designs, hold at 89 deg: RK4 median 1e-7 rad, at most 2.1e-7
+# (open loop) and 4.2e-5 rad (a pitch-over of 54 deg in 20 s straight after the vertical rise,
+# where gamma leaves 90 deg quadratically and four trials of a 2 s step are not enough);
+# Dormand-Prince at most 4e-13 rad in the first arc and 6e-11 rad inside a guided cycle (its
+# first trial is the root on the dense output). The
+# bounds are a few times those: a release missed by one step would show as 1e-2 rad.
+HOLD_ACCURACY_RAD = {"rk4": 2e-4, "dopri5": 5e-10}
+
+
+@pytest.mark.parametrize("method", ["rk4", "dopri5"])
+@pytest.mark.parametrize("hold_deg", [89.0, 80.0])
+def test_the_hold_release_is_located_on_the_hold_angle(config, method, hold_deg):
+    """The release is a located event: one history row has gamma on the hold angle, whether
+    it falls in the open-loop first arc or (hold at 80 deg, handover at 12-20 s) inside a
+    guided cycle's step."""
+    cfg = config.model_copy(update={"numerics": config.numerics.model_copy(
+        update={"heading_hold_above_deg": hold_deg, "method": method})})
+    flights = [(cfg, PAPER_DESIGNS),
+               (with_law(cfg, "closed-loop"),
+                np.array([[12.0, 85.0], [20.0, 70.0], [30.58, 35.77], [153.55, 27.06]]))]
+    for flown, designs in flights:
+        for history in simulate(flown, designs, history=True).histories:
+            gamma = history.column("flight_path_angle_rad")
+            assert np.min(np.abs(gamma - math.radians(hold_deg))) < HOLD_ACCURACY_RAD[method]
 
 
 SERIAL_VEHICLE = """

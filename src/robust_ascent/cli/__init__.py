@@ -19,6 +19,7 @@ from robust_ascent.cli.reproduce import cmd_reproduce
 from robust_ascent.cli.sensitivity import cmd_sensitivity
 from robust_ascent.cli.simulate import cmd_config, cmd_simulate, cmd_study
 from robust_ascent.config.io import PACKAGED_VEHICLES, printable
+from robust_ascent.config.models import METHODS
 from robust_ascent.errors import ExecutionError, RobustAscentError
 from robust_ascent.guidance import LAWS
 
@@ -134,7 +135,7 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument("--design", metavar="V1,V2,...",
                      help="design: the law's variables in order, or NAME=VALUE,... "
                      "(default: the law's basic design; paper: t1,tf,theta1)")
-    sim.add_argument("--method", choices=["dopri5", "rk4"],
+    sim.add_argument("--method", choices=list(METHODS),
                      help="integrator (overrides numerics.method): adaptive Dormand-Prince "
                      "5(4), or fixed-step RK4")
     sim.add_argument("--step", type=float,

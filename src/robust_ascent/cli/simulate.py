@@ -17,6 +17,7 @@ from robust_ascent.errors import ConfigError, DesignError
 from robust_ascent.guidance import law_of
 from robust_ascent.optimize import load_study
 from robust_ascent.optimize.template import study_template_text
+from robust_ascent.physics.flight import STATUS_MESSAGES, Status
 from robust_ascent.plan import compile_plan
 from robust_ascent.report.trajectory import plot_history, write_history_csv
 from robust_ascent.simulate import simulate
@@ -117,7 +118,7 @@ def _print_summary(summary: dict, cfg) -> None:
     law = law_of(cfg)
     table = Table(
         title=f"{law.name}: {law.describe_design(summary['design'].values())}"
-        f"  —  status: {summary['status']}"
+        f"  —  status: {summary['status']} ({STATUS_MESSAGES[Status[summary['status'].upper()]]})"
     )
     for name in ("quantity", "value", "target", "miss"):
         table.add_column(name, justify="left" if name == "quantity" else "right")

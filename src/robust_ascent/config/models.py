@@ -17,15 +17,18 @@ from robust_ascent.config.uncertainty import OneLine, Uncertainty
 from robust_ascent.errors import DesignError
 from robust_ascent.flight_end import FLIGHT_ENDS, flight_end_help
 from robust_ascent.guidance import LAWS, all_law_settings, law_of
+from robust_ascent.physics.flight import METHOD_NAMES
 from robust_ascent.physics.propulsion import mass_flow_kgps
 from robust_ascent.staging import ignition_order
 
 if TYPE_CHECKING:  # the names as types; at run time the Literals come from the registries
     LawName = str
     FlightEndName = str
+    MethodName = str
 else:
     LawName = Literal[tuple(LAWS)]
     FlightEndName = Literal[tuple(FLIGHT_ENDS)]
+    MethodName = Literal[METHOD_NAMES]
 
 SEA_LEVEL_PRESSURE_PA = 101325.0
 MAX_EVENT_TIME_S = 86400.0
@@ -289,7 +292,8 @@ class Earth(_Strict):
     atmosphere: Literal["us76"] = "us76"
 
 
-METHODS = ("rk4", "dopri5")
+METHODS = METHOD_NAMES
+"""The stepping methods by name, in the order of the kernel's codes (physics.flight)."""
 
 
 class Numerics(_Strict):
@@ -297,7 +301,7 @@ class Numerics(_Strict):
     Dormand-Prince 5(4), ``tolerance`` and ``max_step_s``) or 'rk4' (fixed steps of ``step_s``).
     Either ends its steps exactly on every event."""
 
-    method: Literal["rk4", "dopri5"] = "dopri5"
+    method: MethodName = "dopri5"
     step_s: float = Field(
         2.0, ge=1e-3, le=60, description="RK4 step (method 'rk4'; for 'dopri5' the history's "
         "row spacing and the longest RK4 step on a guidance cycle); steps end on every event")

@@ -41,11 +41,6 @@ class AeroTable:
         """
         return self._kernel_array
 
-    def kernel_index(self) -> tuple[np.ndarray, np.ndarray]:
-        """(Mach index, alpha index): the O(1) look-up tables of
-        physics.aerodynamics.bracket_index, computed once per table."""
-        return self._kernel_index
-
     def kernel_fields(self, mach_cubic: bool) -> dict[str, Any]:
         """The table as the integrator reads it (the aerodynamic fields of physics.state.Tables),
         cubic Hermite (PCHIP) in Mach or, for ``mach_cubic`` false, linear."""
@@ -56,6 +51,8 @@ class AeroTable:
 
     @cached_property
     def _kernel_index(self) -> tuple[np.ndarray, np.ndarray]:
+        """(Mach index, alpha index): the O(1) look-up tables of
+        physics.aerodynamics.bracket_index, computed once per table."""
         mach_index = bracket_index(self.mach)
         alpha_index = bracket_index(self.alpha_deg)
         for array in (mach_index, alpha_index):

@@ -1,7 +1,7 @@
 """Pure compiled kernels in SI units (radians inside): no config objects, files or printing.
 
-Import rule, checked by a test: nothing here imports from robust_ascent.config, .report,
-.cli, .plan or .simulate.
+Import rule, checked by tests/test_layers.py: a module here imports only other physics
+modules (and numpy, numba, the standard library), never the model, config or study layers.
 
 numba's on-disk cache keys each compiled function on its own source file only, so a kernel
 that inlines a function from another module (eom.derivatives inlines the aerodynamics and

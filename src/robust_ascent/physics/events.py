@@ -15,8 +15,10 @@ the iteration does not stall as plain regula falsi does on a convex condition). 
 a step of the same method from the step's start, so the located state is the integrator's
 own; an adaptive step's first trial is the root on its dense output, found the same way at
 no evaluation of eq. (1). It stops when |g| falls below the kind's tolerance or after its
-number of trials: the hold release four (gamma to about 1e-12 rad), a cut-off within
-CUTOFF_RELATIVE_TOLERANCE of its condition's value.
+number of trials: the hold release four (then gamma typically within 2e-7 rad of the hold
+angle in an RK4 step, 4e-5 rad after a hard pitch-over straight from the vertical rise, and
+within 1e-10 rad in an adaptive step, whose first trial is the root on the dense output),
+a cut-off within CUTOFF_RELATIVE_TOLERANCE of its condition's value.
 """
 
 import math
@@ -79,7 +81,8 @@ def _limits(kind, value):
     """(trials, |g| that counts as met) of event ``kind``."""
     if kind == Event.HOLD_RELEASE:
         return HOLD_ITERATIONS, HOLD_TOLERANCE
-    return CUTOFF_ITERATIONS, CUTOFF_RELATIVE_TOLERANCE * abs(value)
+    # relative to the value, or to 1 where the value is near zero
+    return CUTOFF_ITERATIONS, CUTOFF_RELATIVE_TOLERANCE * max(abs(value), 1.0)
 
 
 @inline_kernel

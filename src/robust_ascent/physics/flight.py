@@ -43,7 +43,14 @@ from robust_ascent.physics.dopri5 import EVALUATIONS_PER_STEP as DOPRI5_EVALUATI
 from robust_ascent.physics.dopri5 import dense_state, dopri5_step
 from robust_ascent.physics.eom import Rhs, derivatives, sensed_acceleration_mps2
 from robust_ascent.physics.events import Crossing, Event, Step, condition, locate
-from robust_ascent.physics.guidance import law_pitch_rad, law_state, runs_guidance_cycle
+from robust_ascent.physics.guidance import (
+    PARAMETER_SIZE,
+    first_cycle_s,
+    guidance_cycle,
+    law_pitch_rad,
+    law_state,
+    runs_guidance_cycle,
+)
 from robust_ascent.physics.jit import inline_kernel, kernel, parallel_kernel
 from robust_ascent.physics.rk4 import EVALUATIONS_PER_STEP as RK4_EVALUATIONS
 from robust_ascent.physics.rk4 import rk4_step
@@ -88,9 +95,11 @@ STATUS_MESSAGES = {
 }
 MIN_SPEED_MPS = 1.0
 
-# The methods of Numerics.method
+# The methods of Numerics.method, and their names (config.models takes its list from them)
 RK4 = 0
 DOPRI5 = 1
+METHOD_NAMES = ("rk4", "dopri5")
+"""The names of the methods, in the order of their codes."""
 
 HISTORY_COLUMNS = ("time_s", "longitude_rad", "latitude_rad", "altitude_m", "speed_mps",
                    "flight_path_angle_rad", "heading_rad", "mass_kg", "pitch_rad")
@@ -136,13 +145,14 @@ rejected ones included."""
 
 
 def empty_outputs(n: int, history_rows: int) -> Outputs:
-    """Output arrays for n trajectories (a (1, 1, 9) history stub when history_rows is 0)."""
+    """Output arrays for n trajectories (a (1, 0, 9) history stub when history_rows is 0: the
+    rows are counted, not recorded)."""
     return Outputs(
         final=np.empty((n, STATE_SIZE)),
         final_time=np.empty(n),
         status=np.empty(n, dtype=np.int64),
         gstate=np.zeros((n, peg.GS_SIZE)),
-        history=np.empty((n, history_rows, 9) if history_rows else (1, 1, 9)),
+        history=np.empty((n, history_rows, 9) if history_rows else (1, 0, 9)),
         history_count=np.zeros(n, dtype=np.int64),
         evaluations=np.zeros(n, dtype=np.int64),
         steps=np.zeros(n, dtype=np.int64),
@@ -194,7 +204,7 @@ def released(rhs):
 @kernel
 def fly_one(i, traj, segs, burns, tables, numerics, out, adaptive):
     """Fly trajectory i with ``numerics`` (a Numerics bundle); results into ``out``, whose
-    history rows are written when its buffer has room for them (a (1, 1, 9) stub: not
+    history rows are written when its buffer has room for them (a (1, 0, 9) stub: not
     recorded, but counted). ``adaptive`` (a literal: the flight is compiled once for each
     stepper, so that neither carries the other's work) chooses Dormand-Prince over RK4."""
     initial = traj.initial
@@ -203,16 +213,16 @@ def fly_one(i, traj, segs, burns, tables, numerics, out, adaptive):
     law = traj.law[i]
     gs = out.gstate[i]
     gs[:] = 0.0
-    guided_law = runs_guidance_cycle(law)
+    params = traj.params[i]
+    cycling = runs_guidance_cycle(law)
     guide = peg.Guide(burns.end[i], burns.exhaust_speed[i], burns.tau_start[i],
-                      np.empty((4, peg.MAX_PHASES) if guided_law else (4, 1)))
-    if guided_law:
-        gs[peg.GS_NEXT] = traj.params[i, peg.CL_HANDOVER]
+                      peg.scratch() if cycling else np.empty((4, 1)))
+    gs[peg.GS_NEXT] = first_cycle_s(law, params)
     cut_kind = int(traj.cutoff[i, CUTOFF_KIND])
     cut_value = traj.cutoff[i, CUTOFF_VALUE]
     cut_armed_at = traj.cutoff[i, CUTOFF_ARMED_AT]
     literally(adaptive)
-    record = out.history.shape[1] > 1
+    record = out.history.shape[1] > 0
     tolerance = numerics.tolerance
     planet = planet_of(tables.env)
     history = out.history
@@ -230,7 +240,6 @@ def fly_one(i, traj, segs, burns, tables, numerics, out, adaptive):
     k1 = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
     k7 = k1
     q = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
-    params = traj.params[i]
     steering = law_state(params, gs)  # the law's row and guidance state, passed by value
     n_rec = _row(record, history, i, n_rec, t, s, law, steering)
     for k in range(segs.end.shape[1]):
@@ -241,10 +250,10 @@ def fly_one(i, traj, segs, burns, tables, numerics, out, adaptive):
         while before(t, tb):
             te = tb
             steered = False
-            if guided_law and not vert:
+            if cycling and not vert:
                 if not before(t, gs[peg.GS_NEXT]):
                     accel = sensed_acceleration_mps2(t, s, rhs, steering, tables)
-                    peg.update(t, s, params, gs, accel, guide, planet)
+                    guidance_cycle(law, t, s, params, gs, accel, guide, planet)
                     steering = law_state(params, gs)
                     if record and 0 < n_rec <= history.shape[1]:
                         # the row at t shows the pitch as flown from t on
@@ -361,6 +370,9 @@ def fly_batch(traj: Trajectories, segs: Segments, burns: NominalBurns, tables: T
     ``out`` bundle (with histories where its buffer holds rows: ``empty_outputs``). Threads
     take trajectories in small chunks (``plan.run_kernel`` sets numba's chunk size), so
     flights of different lengths balance. Each stepper's flight compiles on its first use."""
+    if traj.params.shape[1] != PARAMETER_SIZE:
+        raise ValueError(f"Trajectories.params has {traj.params.shape[1]} columns; the kernel "
+                         f"reads {PARAMETER_SIZE} (physics.guidance.PARAMETER_SIZE)")
     batch = _fly_batch_adaptive if numerics.method == DOPRI5 else _fly_batch_fixed
     batch(traj, segs, burns, tables, numerics, out)
 

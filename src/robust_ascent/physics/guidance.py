@@ -92,8 +92,25 @@ def closed_loop_pitch_rad(t_s: float, params: np.ndarray, gstate: np.ndarray) ->
 
 @inline_kernel
 def runs_guidance_cycle(law: int) -> bool:
-    """True for a law whose command is re-solved on a guidance cycle (physics.peg.update)."""
+    """True for a law whose command is re-solved on a guidance cycle (``guidance_cycle``)."""
     return law == CLOSED_LOOP
+
+
+@inline_kernel
+def first_cycle_s(law: int, params: np.ndarray) -> float:
+    """Time of a guided law's first guidance cycle, s (inf for an open-loop law)."""
+    if law == CLOSED_LOOP:
+        return params[peg.CL_HANDOVER]
+    return math.inf
+
+
+@inline_kernel
+def guidance_cycle(law, t_s, s, params, gstate, accel_mps2, guide, planet):
+    """Re-solve a guided law's command at its cycle time t from the navigated state ``s`` and
+    the sensed acceleration, into ``gstate`` (the physics.peg.GS_* layout, whose GS_NEXT and
+    GS_ACTIVE the flight reads); ``guide`` and ``planet`` as physics.peg.update takes them."""
+    if law == CLOSED_LOOP:
+        peg.update(t_s, s, params, gstate, accel_mps2, guide, planet)
 
 
 @inline_kernel

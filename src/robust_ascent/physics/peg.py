@@ -201,6 +201,7 @@ def _solve(tgo, n, work, now, aim, mu, accel_now):
     return fr0, frdot, residual, slope
 
 
+@inline_kernel
 def scratch() -> np.ndarray:
     """Work space of one trajectory's guidance (burn starts, durations, v_e, tau)."""
     return np.empty((4, MAX_PHASES))

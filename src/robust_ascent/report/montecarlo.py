@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 
 from robust_ascent.config.models import Config, Tolerances
+from robust_ascent.report.pyplot import pyplot
 from robust_ascent.report.trajectory import FRAME_WORDS, in_target_frame
 from robust_ascent.studies.montecarlo import DrawnHistories, MonteCarloResult, quantities
 
@@ -102,11 +103,7 @@ def write_dispersion_figures(mc: MonteCarloResult, config: Config, folder: Path,
     """Figures like the paper's 6-9: h(t) and V(t) of the ``drawn`` samples over the nominal,
     and histograms of the final altitude and speed. ``names`` picks the files (kind -> name;
     None leaves that figure out); without ``drawn`` only the histograms can be asked for."""
-    import matplotlib  # deferred: matplotlib is slow to import
-
-    matplotlib.use("Agg")
-    # deferred: matplotlib loads only where a figure is drawn
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     chosen = {**DEFAULT_FIGURE_NAMES, **(names or {})}
     figures = dispersion_figures(mc, config, drawn, title,
@@ -123,11 +120,7 @@ def dispersion_figures(mc: MonteCarloResult, config: Config, drawn: DrawnHistori
     """The matplotlib figures of ``write_dispersion_figures`` (kind -> Figure), not saved:
     "altitude", "speed" (against time, of the ``drawn`` histories) and "altitude_histogram",
     "speed_histogram"."""
-    import matplotlib  # deferred: matplotlib is slow to import
-
-    matplotlib.use("Agg")
-    # deferred: matplotlib loads only where a figure is drawn
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     kinds = list(DEFAULT_FIGURE_NAMES) if kinds is None else kinds
     target = config.target

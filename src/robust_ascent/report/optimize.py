@@ -10,6 +10,7 @@ from typing import Any
 
 from robust_ascent.guidance import law_named
 from robust_ascent.optimize.run import OptimizationResult
+from robust_ascent.report.pyplot import pyplot
 
 HISTORY_COLUMNS = ("generation", "evaluations", "best_objective", "best_violation",
                    "feasible", "trajectories_per_second")
@@ -51,12 +52,7 @@ def write_optimization_outputs(result: OptimizationResult, folder: Path) -> list
 
 
 def _plot_convergence(result: OptimizationResult, path: Path) -> None:
-    # deferred: matplotlib loads only where a figure is drawn
-    import matplotlib
-
-    matplotlib.use("Agg")
-    # deferred: matplotlib loads only where a figure is drawn
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     generations = [r["generation"] for r in result.history]
     fig, (ax, bottom) = plt.subplots(2, 1, figsize=(7, 5.6), sharex=True)
@@ -82,12 +78,7 @@ def _plot_convergence(result: OptimizationResult, path: Path) -> None:
 
 
 def _plot_front(result: OptimizationResult, path: Path) -> None:
-    # deferred: matplotlib loads only where a figure is drawn
-    import matplotlib
-
-    matplotlib.use("Agg")
-    # deferred: matplotlib loads only where a figure is drawn
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     assert result.front is not None and result.weighted_sum_best is not None
     if result.extra.get("reliability"):
@@ -115,8 +106,7 @@ def _plot_front(result: OptimizationResult, path: Path) -> None:
 
 def _plot_reliability_front(result: OptimizationResult, path: Path) -> None:
     """The front of a law with a cut-off: mean final mass against P(success)."""
-    # deferred: matplotlib loads only where a figure is drawn
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     assert result.front is not None
     fig, ax = plt.subplots(figsize=(7, 4.5))
@@ -142,8 +132,7 @@ def _scatter_by_feasibility(ax: Any, x: list[float], y: list[float], feasible: l
 
 def _finish_front(fig: Any, ax: Any, path: Path) -> None:
     """Grid, legend, and an atomic write of a front figure."""
-    # deferred: matplotlib loads only where a figure is drawn
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     ax.grid(alpha=0.3)
     ax.legend()

@@ -14,9 +14,10 @@ from typing import Any
 
 import numpy as np
 
-from robust_ascent.config.models import Config
 from robust_ascent.report.montecarlo import write_dispersion_figures
+from robust_ascent.report.pyplot import pyplot
 from robust_ascent.report.trajectory import FRAME_WORDS, in_target_frame
+from robust_ascent.staging import staged_at_t1
 from robust_ascent.studies.phrasing import km_text
 from robust_ascent.studies.results import (
     DESIGNS,
@@ -54,19 +55,6 @@ FIGURES = {
 }
 """Every figure of the report, in its order, with its short caption (``figure_captions`` adds
 what this run shows)."""
-
-
-def _booster_burnouts(config: Config) -> list[tuple[str, float, float]]:
-    """(name, burnout time s, dry mass kg) of the elements that separate at t1 and ignite at a
-    known time: eq. (3)-(6) carry them, burnt out, until t1."""
-    found = []
-    for element in config.vehicle.elements:
-        if element.separation != "t1" or element.ignites_after is not None:
-            continue
-        ignition = 0.0 if element.ignition == "liftoff" else float(element.ignition)
-        found.append((element.name, ignition + element.propellant_mass_kg
-                      / element.mass_flow_kgps, element.dry_mass_kg))
-    return found
 
 
 def dispersion_title(name: str, same: bool) -> str:
@@ -112,11 +100,7 @@ TRAJECTORY_FIGURES = (
 def trajectory_figures(rep: Reproduction) -> dict[str, Any]:
     """Figures 11-15 (file name -> matplotlib Figure, not saved): the designs' nominal
     histories, speed and flight-path angle in the target's frame, target lines drawn."""
-    import matplotlib  # deferred: matplotlib is slow to import
-
-    matplotlib.use("Agg")
-    # deferred: matplotlib loads only where a figure is drawn
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     config = rep.config
     target = config.target
@@ -140,7 +124,7 @@ def trajectory_figures(rep: Reproduction) -> dict[str, Any]:
             value, text = goals[key]
             ax.axhline(value, color="k", ls="--", lw=1, label=text)
         if key == "mass_kg":
-            for name, burnout, _ in _booster_burnouts(config):
+            for name, burnout, _ in staged_at_t1(config.vehicle.elements):
                 ax.axvline(burnout, color="C2", ls=":", lw=1,
                            label=f"{name} burnout, {burnout:.1f} s (jettisoned at t1)")
         ax.set_xlabel("time since lift-off [s]")
@@ -157,12 +141,8 @@ def trajectory_figures(rep: Reproduction) -> dict[str, Any]:
 def mass_figure(rep: Reproduction) -> Any:
     """Figure 10: final masses from zero, values on the bars; this run's designs, the paper's
     designs flown on this model and Table 3's values; designs that miss the target hatched."""
-    import matplotlib  # deferred: matplotlib is slow to import
-
-    matplotlib.use("Agg")
-    # deferred: matplotlib loads only where a figure is drawn
-    import matplotlib.pyplot as plt
-    from matplotlib.patches import Patch
+    plt = pyplot()
+    from matplotlib.patches import Patch  # deferred: as pyplot is
 
     same = rep.optima_coincide
     rows, paper_rows = rep.table3, rep.paper_table
@@ -210,11 +190,7 @@ def mass_figure(rep: Reproduction) -> Any:
 
 def write_figures(rep: Reproduction, folder: Path) -> None:
     """Every figure of the report (FIGURES) as PNG files into ``folder``."""
-    import matplotlib  # deferred: matplotlib is slow to import
-
-    matplotlib.use("Agg")
-    # deferred: matplotlib loads only where a figure is drawn
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     if rep.guided is not None:
         for filename, fig in (("fig16_guided_reliability.png", guided_figure(rep.guided)),
@@ -304,7 +280,7 @@ def figure_captions(rep: Reproduction) -> dict[str, str]:
     named = {"basic": "basic design",
              "deterministic": "deterministic = robust optimum" if same else "deterministic optimum",
              "robust": "robust optimum"}
-    for name, burnout, dry in _booster_burnouts(config):
+    for name, burnout, dry in staged_at_t1(config.vehicle.elements):
         late = [f"the {named[d]} (t1 = {by[d]['t1_s']:.2f} s)" for d in DESIGNS
                 if by[d]["t1_s"] > burnout + 1e-6 and not (d == "robust" and same)]
         late += [f"the paper's {d} design (t1 = {x[0]:.2f} s)"
@@ -329,11 +305,7 @@ def figure_captions(rep: Reproduction) -> dict[str, str]:
 def guided_figure(guided: GuidedStudy) -> Any:
     """fig16: nominal final mass and P(success) with its 95 % interval of each closed-loop
     design."""
-    import matplotlib  # deferred: matplotlib is slow to import
-
-    matplotlib.use("Agg")
-    # deferred: matplotlib loads only where a figure is drawn
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     rows = guided.table
     fig, (left, right) = plt.subplots(1, 2, figsize=(9, 4))
@@ -359,11 +331,7 @@ def guided_figure(guided: GuidedStudy) -> Any:
 def sensitivity_figure(guided: GuidedStudy) -> Any:
     """fig17: Sobol total indices (with their confidence) of h_f of the basic design and of
     h_f, success and propellant left of the closed-loop reliability optimum."""
-    import matplotlib  # deferred: matplotlib is slow to import
-
-    matplotlib.use("Agg")
-    # deferred: matplotlib loads only where a figure is drawn
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     outputs = [("basic", "altitude_m", "basic, h_f"),
                ("reliability", "altitude_m", "guided, h_f"),

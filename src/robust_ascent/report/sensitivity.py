@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
+from robust_ascent.report.pyplot import pyplot
 from robust_ascent.studies.sensitivity import SensitivityResult
 
 LABELS = {"altitude_m": "h_f", "speed_mps": "V_f (target's frame)",
@@ -22,12 +23,7 @@ def write_sensitivity_outputs(result: SensitivityResult, folder: Path) -> None:
 
 
 def plot_indices(result: SensitivityResult, path: Path) -> None:
-    # deferred: matplotlib loads only where a figure is drawn
-    import matplotlib
-
-    matplotlib.use("Agg")
-    # deferred: matplotlib loads only where a figure is drawn
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     outputs = list(result.outputs)
     names = list(result.parameters)

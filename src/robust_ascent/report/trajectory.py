@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from robust_ascent.physics.orbit import cartesian_state, inertial_velocity
+from robust_ascent.report.pyplot import pyplot
 from robust_ascent.simulate import TrajectoryHistory
 
 if TYPE_CHECKING:
@@ -88,12 +89,7 @@ def plot_history(history: TrajectoryHistory, path: Path, title: str,
                  config: Config | None = None) -> None:
     """h, V, gamma, m and theta against time. With ``config`` speed and flight-path angle
     are in the target's frame, with the target drawn; without it Earth-relative."""
-    # deferred: matplotlib loads only where a figure is drawn
-    import matplotlib
-
-    matplotlib.use("Agg")
-    # deferred: matplotlib loads only where a figure is drawn
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     table = history.as_table()
     if config is None:

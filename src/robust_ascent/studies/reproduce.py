@@ -9,6 +9,7 @@ import platform
 import sys
 import time
 from collections.abc import Callable, Sequence
+from importlib import metadata
 from pathlib import Path
 from typing import Any
 
@@ -78,12 +79,9 @@ def paper_design(name: str) -> tuple[float, float, float]:
 
 def library_versions() -> dict[str, str]:
     """Versions of robust-ascent, Python and the numerical libraries, and the machine."""
-    # deferred: matplotlib loads only where a figure is drawn
-    import matplotlib
-
     return {"robust-ascent": __version__, "python": platform.python_version(),
             "numpy": numpy.__version__, "numba": numba.__version__, "scipy": scipy.__version__,
-            "matplotlib": matplotlib.__version__,
+            "matplotlib": metadata.version("matplotlib"),  # installed, not imported
             "machine": f"{platform.platform()}, {os.cpu_count()} CPUs"}
 
 

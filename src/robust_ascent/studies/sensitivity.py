@@ -27,7 +27,6 @@ from robust_ascent.errors import ConfigError
 from robust_ascent.executors import make_executor
 from robust_ascent.guidance import law_of
 from robust_ascent.jsonable import strict_json
-from robust_ascent.physics.flight import Status
 from robust_ascent.simulate import simulate
 from robust_ascent.studies.montecarlo import FlownChunks, fly_samples
 from robust_ascent.uncertainty import dimensions, dispersed_inputs, factors_from_uniform
@@ -148,16 +147,16 @@ def run_sensitivity(
             yield (config, design_tuple, factors[a:a + chunk_size], aero_table)
 
     begin = time.perf_counter()
-    flown = FlownChunks()
+    chunks_flown = FlownChunks()
     with make_executor(executor, workers, scheduler) as pool:
         for chunk in pool.map_ordered(fly_samples, chunks()):
-            flown.add(chunk)
+            chunks_flown.add(chunk)
             if progress is not None:
-                progress(flown.count, total)
-    result, left = flown.result(config, law, design_tuple)
+                progress(chunks_flown.count, total)
+    result, left = chunks_flown.result(config, law, design_tuple)
     target = config.target
     frame = target.velocity_frame
-    flown = (result.status_code == Status.OK) | (result.status_code == Status.DEPLETED)
+    flown = result.ok | result.depleted
     outputs = {
         "altitude_m": result.altitude_m,
         "speed_mps": result.speed_in(frame),

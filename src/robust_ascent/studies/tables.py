@@ -22,13 +22,11 @@ from robust_ascent.studies.results import (
 
 def miss_and_feasible(rep: Reproduction, result: SimulationResult
                       ) -> tuple[tuple[float, ...], bool]:
-    """The misses (h in m, V in m/s, gamma in deg) of a nominal flight, and whether all three
-    lie within the study's tolerances."""
-    tol = rep.study.constraints.tolerances
-    miss = tuple(float(v) for v in result.target_misses(rep.config.target)[0])
-    feasible = (abs(miss[0]) <= tol.altitude_m and abs(miss[1]) <= tol.speed_mps
-                and abs(miss[2]) <= tol.flight_path_angle_deg)
-    return miss, bool(feasible)
+    """The misses (h in m, V in m/s, gamma in deg) of a nominal flight, and whether it ended
+    ok within the study's tolerances of all three."""
+    target = rep.config.target
+    miss = tuple(float(v) for v in result.target_misses(target)[0])
+    return miss, bool(result.reached(target, rep.study.constraints.tolerances)[0])
 
 
 def _scaled(value: float | None, divisor: float) -> float | None:
