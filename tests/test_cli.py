@@ -9,6 +9,7 @@ import sys
 import pytest
 
 from robust_ascent.cli import main
+from robust_ascent.cli.common import number
 from robust_ascent.config import default_config_text, parse_config
 
 FINAL_KEYS = {"propellant_left_kg", "time_s", "altitude_m", "speed_mps", "flight_path_angle_deg",
@@ -32,6 +33,37 @@ def test_simulate_json_has_the_documented_shape(capsys):
     assert set(data["final"]) == FINAL_KEYS
     assert set(data["orbit"]) == ORBIT_KEYS
     assert data["final"]["time_s"] == pytest.approx(365.49)
+
+
+def test_simulate_says_whether_the_target_was_reached(capsys, tmp_path):
+    """A flight that ends 'ok' but misses (the design of issue 16: perigee -262 km) says
+    'NOT reached' with what it missed; the JSON carries reached, target, misses and the
+    tolerances, and a study's tolerances change the verdict."""
+    assert main(["simulate", "--design", "150,370,26", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["status"] == "ok" and data["reached"] is False
+    assert data["target"]["altitude_m"] == 200_000.0
+    assert data["misses"]["altitude_m"] == pytest.approx(
+        data["final"]["altitude_m"] - 200_000.0)
+    assert data["tolerances"] == {"altitude_m": 1000.0, "speed_mps": 10.0,
+                                  "flight_path_angle_deg": 0.1}
+    assert main(["simulate", "--design", "150,370,26"]) == 0
+    out = " ".join(capsys.readouterr().out.split())
+    assert "target NOT reached" in out and "altitude +8.427 km" in out
+    assert "perigee below the surface" in out
+    assert "speed" not in out.split("misses")[1].split(";")[0]  # -3.16 m/s is within 10
+    study = tmp_path / "loose.toml"
+    study.write_text("[constraints.tolerances]\naltitude_m = 1e4\nspeed_mps = 10.0\n"
+                     "flight_path_angle_deg = 5.0\n")
+    assert main(["simulate", "--design", "150,370,26", "--study", str(study), "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["reached"] is True
+
+
+def test_simulate_prints_no_negative_zero():
+    assert number(-1e-9, "+.3f") == "+0.000"
+    assert number(-4e-4, ".3f") == "0.000"
+    assert number(-5e-3, "+.2f") == "-0.01"
+    assert number(-1234.5, ",.1f") == "-1,234.5"
 
 
 def test_simulate_method_and_step_choose_the_integrator(capsys):

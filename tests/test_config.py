@@ -147,3 +147,38 @@ def test_bad_aero_table_is_named(tmp_path):
         bad.write_text(text)
         with pytest.raises(ConfigError, match=expected):
             load_aero_table(str(bad))
+
+
+@pytest.mark.parametrize(("text", "expected"), [
+    ('[mission.target]\norbitt = 1\n', "mission.target.orbitt: unknown key; did you mean 'orbit'?"),
+    ('[numerics]\nmethd = "rk4"\n', "numerics.methd: unknown key; did you mean 'method'?"),
+    ('[mission.target.orbit]\nperigee_altitude_m = 2e5\napogee_altitud_m = 3e5\n',
+     "did you mean 'apogee_altitude_m'? this table takes perigee_altitude_m, "
+     "apogee_altitude_m, inclination_deg"),
+])
+def test_a_misspelt_key_gets_the_nearest_name_and_its_tables_keys(text, expected):
+    """The hint names the key meant and lists the table's keys, wherever the table is (the
+    orbit table is commented out in `ascent config show`, so pointing there did not help)."""
+    with pytest.raises(ConfigError) as caught:
+        parse_config('base = "paper-slv"\n' + text)
+    assert expected in str(caught.value)
+    assert "\n" not in str(caught.value)
+
+
+def test_a_file_with_a_byte_order_mark_is_read(tmp_path):
+    path = tmp_path / "bom.toml"
+    path.write_bytes(b'\xef\xbb\xbfbase = "paper-slv"\n[mission]\nvertical_rise_s = 12.0\n')
+    assert load_config(path).mission.vertical_rise_s == 12.0
+
+
+def test_config_show_documents_the_orbit_target():
+    """The packaged config shows the orbit table (commented), and uncommented as shown it is
+    a valid config."""
+    text = default_config_text()
+    assert "# [mission.target.orbit]" in text
+    lines = text.splitlines()
+    start = lines.index("# [mission.target.orbit]")
+    orbit = [line.removeprefix("# ") for line in lines[start:start + 4]]
+    config = parse_config('base = "paper-slv"\n' + "\n".join(orbit) + "\n")
+    assert config.target.altitude_m == 200_000.0
+    assert config.mission.target.orbit.inclination_deg == 30.0

@@ -574,7 +574,8 @@ def test_a_deeply_dotted_table_header_is_one_line():
     """[a.a.a...] 2 000 deep is valid TOML; the check for NaN recursed and raised
     RecursionError out of main()."""
     message = _config_error(default_config_text() + "[" + ".".join(["a"] * 2000) + "]\n")
-    assert message.endswith("a: unknown key (check its spelling against `ascent config show`)")
+    assert message.endswith("a: unknown key; this table takes vehicle, mission, guidance, "
+                            "earth, numerics, uncertainty (see `ascent config show`)")
 
 
 def test_a_non_finite_value_deep_down_is_named():

@@ -60,6 +60,18 @@ def test_dominant_factor_agrees_with_a_one_at_a_time_scan(config, basic_sensitiv
     assert basic_sensitivity.dominant("altitude_m") == "engine thrust"
 
 
+def test_few_samples_are_flagged_and_many_are_not(config, basic_sensitivity, capsys):
+    """At N = 8 the intervals reach +-1, S1 exceeds ST and the ranking is not resolved: the
+    command says so instead of "dominated by"; at N = 256 the thrust's dominance of h_f is
+    resolved and no warning stands for it."""
+    assert main(["sensitivity", "--samples", "8", "--no-progress"]) == 0
+    out = capsys.readouterr().out
+    assert "dominated by" not in out and "warning: 95 % intervals" in out
+    assert "raise --samples" in out
+    assert basic_sensitivity.dominance_resolved("altitude_m")
+    assert basic_sensitivity.warnings("altitude_m") == []
+
+
 def test_sensitivity_json_shape(capsys):
     assert main(["sensitivity", "--law", "closed-loop", "--samples", "64", "--json",
                  "--no-progress"]) == 0
@@ -67,6 +79,7 @@ def test_sensitivity_json_shape(capsys):
     assert data["samples"] == 64 and data["trajectories"] == 64 * (3 + 2)
     assert set(data["outputs"]) == {"altitude_m", "speed_mps", "flight_path_angle_deg",
                                     "mass_kg", "success", "propellant_left_kg"}
+    assert set(data["warnings"]) == set(data["outputs"]) == set(data["dominance_resolved"])
     for output in data["outputs"].values():
         assert set(output) >= {"S1", "S1_conf", "ST", "ST_conf"}
         assert set(output["ST"]) == set(data["parameters"])

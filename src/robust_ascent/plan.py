@@ -30,6 +30,9 @@ from robust_ascent.staging import EVENT_EPS_S, element_events, last_stop_s
 PARALLEL_CHUNK = 8
 """Trajectories a thread takes at a time: flights of different lengths (crashes, cut-offs,
 adaptive steps) then balance over the threads; the results do not depend on it."""
+RESIDUAL_FRACTION = 1e-9
+"""Propellant left below this fraction of the final mass counts as none (0.16 g at 160 t:
+a thousand times the rounding of a depleted flight's mass, far below any real reserve)."""
 
 
 @dataclass(frozen=True)
@@ -115,12 +118,16 @@ class FlightPlan:
 
     def propellant_left_kg(self, time_s: np.ndarray, mass_kg: np.ndarray) -> np.ndarray:
         """(N,) propellant aboard at the end of flight (a cut-off's reserve): the final mass
-        less the payload and the dry mass of the elements still attached at ``time_s``;
-        clipped at 0, since a depleted flight's remainder is zero up to rounding."""
+        less the payload and the dry mass of the elements still attached at ``time_s``. A
+        remainder below ``RESIDUAL_FRACTION`` of the final mass is none: a flight that burns
+        to depletion keeps the rounding of its mass bookkeeping (about 1e-10 kg), not
+        propellant."""
         attached = self.separation_s >= np.asarray(time_s)[:, None] - EVENT_EPS_S
         el = self.elements
+        mass = np.asarray(mass_kg)
         dry = el.payload_mass_kg + np.sum(np.where(attached, el.dry_mass_kg, 0.0), axis=1)
-        return np.maximum(np.asarray(mass_kg) - dry, 0.0)
+        left = mass - dry
+        return np.where(left > RESIDUAL_FRACTION * np.abs(mass), left, 0.0)
 
 
 def compile_plan(

@@ -2,13 +2,13 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
 from robust_ascent.config import with_law
-from robust_ascent.config.models import Config, Tolerances
+from robust_ascent.config.models import Config, Target, Tolerances
 from robust_ascent.guidance import PAPER_PITCH_PROGRAM, GuidanceLaw
 from robust_ascent.jsonable import json_float
 from robust_ascent.physics import flight
@@ -55,7 +55,9 @@ class SimulationResult:
     Speeds and flight-path angles come in both frames; the orbit is the osculating two-body
     orbit at the end of flight with mu = g0 r0^2 (eq. 11). ``time_s`` is the end of flight:
     tf, the cut-off, or the last burnout of a 'depleted' flight. ``designs`` rows follow
-    ``law.design_names``.
+    ``law.design_names``. ``target`` is the mission's (state) target the flight aimed at and
+    ``tolerances`` how far a flight may miss it and count as reached (the paper's by
+    default): ``target_misses()`` and ``reached()`` use them.
     """
 
     designs: np.ndarray
@@ -77,6 +79,8 @@ class SimulationResult:
     histories: tuple[TrajectoryHistory, ...] | None = None
     law: GuidanceLaw = PAPER_PITCH_PROGRAM
     propellant_left_kg: np.ndarray | None = None  # aboard at the end of flight
+    target: Target | None = None
+    tolerances: Tolerances = field(default_factory=Tolerances)
 
     @property
     def size(self) -> int:
@@ -115,17 +119,27 @@ class SimulationResult:
         return (self.inertial_flight_path_angle_deg if frame == "inertial"
                 else self.flight_path_angle_deg)
 
-    def target_misses(self, target: Any) -> np.ndarray:
-        """(N, 3) misses of a mission target: altitude m, speed m/s, flight-path angle deg,
-        speed and angle in the target's velocity frame."""
+    def _target(self, target: Any) -> Any:
+        target = self.target if target is None else target
+        if target is None:
+            raise ValueError("this result carries no target: give target= (a config's "
+                             "Config.target)")
+        return target
+
+    def target_misses(self, target: Any = None) -> np.ndarray:
+        """(N, 3) misses of the target (default the one flown for): altitude m, speed m/s,
+        flight-path angle deg, speed and angle in the target's velocity frame."""
+        target = self._target(target)
         frame = target.velocity_frame
         return np.column_stack([self.altitude_m - target.altitude_m,
                                 self.speed_in(frame) - target.speed_mps,
                                 self.flight_path_angle_in(frame)
                                 - target.flight_path_angle_deg])
 
-    def reached(self, target: Any, tolerances: Tolerances) -> np.ndarray:
-        """(N,) bool: ended 'ok' within ``tolerances`` of every target (target frame)."""
+    def reached(self, target: Any = None, tolerances: Tolerances | None = None) -> np.ndarray:
+        """(N,) bool: ended 'ok' within ``tolerances`` of every target (target frame); both
+        default to the result's own."""
+        tolerances = self.tolerances if tolerances is None else tolerances
         scale = np.array([tolerances.altitude_m, tolerances.speed_mps,
                           tolerances.flight_path_angle_deg])
         with np.errstate(invalid="ignore"):
@@ -133,7 +147,9 @@ class SimulationResult:
         return self.ok & within
 
     def summary(self, i: int = 0) -> dict[str, Any]:
-        """Trajectory i as the JSON object of ``ascent simulate --json``."""
+        """Trajectory i as the JSON object of ``ascent simulate --json``: law, design,
+        status, whether the target was reached (with the target, the misses and the
+        tolerances, when the result carries its target), final state and orbit."""
         final = {
             key: json_float(getattr(self, key)[i])
             for key in ("time_s", "altitude_m", "speed_mps", "flight_path_angle_deg",
@@ -147,13 +163,23 @@ class SimulationResult:
             for key in ("perigee_altitude_km", "apogee_altitude_km", "eccentricity",
                         "inclination_deg")
         }
-        return {
+        summary: dict[str, Any] = {
             "law": self.law.name,
             "design": self.law.design_dict(self.designs[i]),
             "status": STATUS_NAMES[self.status_code[i]],
-            "final": final,
-            "orbit": orbit,
         }
+        if self.target is not None:
+            misses = self.target_misses()[i]
+            summary["reached"] = bool(self.reached()[i])
+            summary["target"] = {
+                "altitude_m": self.target.altitude_m, "speed_mps": self.target.speed_mps,
+                "flight_path_angle_deg": self.target.flight_path_angle_deg,
+                "velocity_frame": self.target.velocity_frame}
+            summary["misses"] = {
+                key: json_float(value) for key, value in zip(
+                    ("altitude_m", "speed_mps", "flight_path_angle_deg"), misses, strict=True)}
+            summary["tolerances"] = self.tolerances.model_dump()
+        return {**summary, "final": final, "orbit": orbit}
 
 
 def simulate(
@@ -166,6 +192,7 @@ def simulate(
     history: bool = False,
     threads: int | None = None,
     law: str | None = None,
+    tolerances: Tolerances | None = None,
 ) -> SimulationResult:
     """Fly each design row (the configuration's law's design variables; [t1_s, tf_s,
     theta1_deg], eq. 16, for the paper's) with the batched kernel (``numerics.method``;
@@ -175,16 +202,18 @@ def simulate(
     by default every trajectory flies the nominal vehicle. ``threads`` caps numba's threads.
     ``law`` names a guidance law to fly instead of the configuration's (its settings from
     the configuration where they apply). A trajectory that crashes, diverges or runs out of
-    propellant before its cut-off gets a status, never an exception.
+    propellant before its cut-off gets a status, never an exception. ``tolerances`` (the
+    paper's by default) decide which flights ``reached()`` the target.
     """
     if law is not None:
         config = with_law(config, law)
     plan = compile_plan(config, designs, elements=elements, aero_scale=aero_scale, step_s=step_s)
-    return fly(plan, config, history=history, threads=threads)
+    return fly(plan, config, history=history, threads=threads, tolerances=tolerances)
 
 
 def fly(
-    plan: FlightPlan, config: Config, *, history: bool = False, threads: int | None = None
+    plan: FlightPlan, config: Config, *, history: bool = False, threads: int | None = None,
+    tolerances: Tolerances | None = None,
 ) -> SimulationResult:
     """Fly a compiled plan and derive the terminal quantities."""
     out = run_kernel(plan, history=history, threads=threads)
@@ -195,7 +224,8 @@ def fly(
     )
     left = plan.propellant_left_kg(out.final_time, out.final[:, MASS])
     return terminal_result(plan.designs, out.final, out.final_time, out.status, config,
-                           histories, law=plan.law, propellant_left_kg=left)
+                           histories, law=plan.law, propellant_left_kg=left,
+                           tolerances=tolerances)
 
 
 def terminal_result(
@@ -207,8 +237,10 @@ def terminal_result(
     histories: tuple[TrajectoryHistory, ...] | None = None,
     law: GuidanceLaw = PAPER_PITCH_PROGRAM,
     propellant_left_kg: np.ndarray | None = None,
+    tolerances: Tolerances | None = None,
 ) -> SimulationResult:
-    """Derive inertial speed, flight-path angle, heading and orbit from final states (N, 7)."""
+    """Derive inertial speed, flight-path angle, heading and orbit from final states (N, 7);
+    the result carries ``config.target`` and the ``tolerances`` (default the paper's)."""
     earth = config.earth
     lon, lat, h, v, gamma, psi, m = final.T
     r, v_rel = cartesian_state(lon, lat, h, v, gamma, psi, earth.radius_m)
@@ -239,4 +271,6 @@ def terminal_result(
         histories=histories,
         law=law,
         propellant_left_kg=propellant_left_kg,
+        target=config.target,
+        tolerances=tolerances if tolerances is not None else Tolerances(),
     )

@@ -140,6 +140,9 @@ def build_parser() -> argparse.ArgumentParser:
                      "5(4), or fixed-step RK4")
     sim.add_argument("--step", type=float,
                      help="fly fixed-step RK4 with this step, s (default: the config's method)")
+    sim.add_argument("--study", type=path_argument,
+                     help="study TOML whose tolerances say whether the target was reached "
+                     "(default: the paper's)")
     sim.add_argument("--json", action="store_true", help="print one JSON object")
     _add_out(sim, "folder for the time history (CSV) and a figure")
 

@@ -148,3 +148,11 @@ class ProgressBar:
     def __exit__(self, *exc: object) -> None:
         if self._bar is not None:
             self._bar.stop()
+
+
+def number(value: float, fmt: str) -> str:
+    """``value`` formatted, with no negative zero ("-0.000" reads as a miss that is not)."""
+    text = format(value, fmt)
+    if text.startswith("-") and not any(c in "123456789" for c in text):
+        text = format(0.0, fmt)
+    return text

@@ -9,7 +9,13 @@ import sys
 from rich.console import Console
 from rich.table import Table
 
-from robust_ascent.cli.common import ProgressBar, check_out, config_and_design, write_out
+from robust_ascent.cli.common import (
+    ProgressBar,
+    check_out,
+    config_and_design,
+    number,
+    write_out,
+)
 from robust_ascent.report.sensitivity import write_sensitivity_outputs
 from robust_ascent.studies.sensitivity import run_sensitivity
 
@@ -36,13 +42,23 @@ def cmd_sensitivity(args: argparse.Namespace) -> None:
     for name in result.parameters:
         cells = []
         for data in result.outputs.values():
-            cells.append(f"{data['S1'][name]:.3f}±{data['S1_conf'][name]:.3f} / "
-                         f"{data['ST'][name]:.3f}±{data['ST_conf'][name]:.3f}")
+            cells.append(f"{number(data['S1'][name], '.3f')}±{data['S1_conf'][name]:.3f} / "
+                         f"{number(data['ST'][name], '.3f')}±{data['ST_conf'][name]:.3f}")
         table.add_row(name, *cells)
-    console = Console(width=None if sys.stdout.isatty() else 160)
+    console = Console(width=None if sys.stdout.isatty() else 160, highlight=False)
     console.print(table)
     for output in result.outputs:
-        console.print(f"{output}: dominated by {result.dominant(output)}")
+        issues = result.warnings(output)
+        if result.dominance_resolved(output):
+            console.print(f"{output}: dominated by {result.dominant(output)}")
+        else:
+            console.print(f"{output}: largest total index {result.dominant(output)}, not "
+                          "resolved")
+        for issue in issues:
+            console.print(f"  warning: {issue}")
+    if any(result.warnings(output) for output in result.outputs):
+        console.print(f"indices at N = {result.base_samples} are not reliable: raise "
+                      "--samples (the intervals shrink as 1/sqrt(N))")
     if result.failed:
         console.print(f"{result.failed} flights crashed, stalled or diverged (their outputs "
                       "were set to the mean of the others)")

@@ -10,7 +10,7 @@ from pathlib import Path
 from rich.console import Console
 from rich.table import Table
 
-from robust_ascent.cli.common import check_out, config_and_design, write_out
+from robust_ascent.cli.common import check_out, config_and_design, number, write_out
 from robust_ascent.config import default_config_text, load_config
 from robust_ascent.config.io import printable, read_toml
 from robust_ascent.errors import ConfigError, DesignError
@@ -86,8 +86,10 @@ def cmd_simulate(args: argparse.Namespace) -> None:
                               f"{args.method}")
         cfg = cfg.model_copy(update={"numerics": cfg.numerics.model_copy(
             update={"method": args.method})})
+    tolerances = None if args.study is None else load_study(args.study).constraints.tolerances
     check_out(args)
-    result = simulate(cfg, [x], step_s=args.step, history=args.out is not None)
+    result = simulate(cfg, [x], step_s=args.step, history=args.out is not None,
+                      tolerances=tolerances)
     summary = result.summary(0)
     if args.out is not None:
         _write_simulation_outputs(args, result, summary, cfg)
@@ -116,17 +118,18 @@ def _print_summary(summary: dict, cfg) -> None:
     orbit = summary["orbit"]
     inertial = target.velocity_frame == "inertial"
     law = law_of(cfg)
+    status = summary["status"]
     table = Table(
         title=f"{law.name}: {law.describe_design(summary['design'].values())}"
-        f"  —  status: {summary['status']} ({STATUS_MESSAGES[Status[summary['status'].upper()]]})"
-    )
+        f"  —  status: {status} ({STATUS_MESSAGES[Status[status.upper()]]})",
+        caption=verdict_line(summary), caption_justify="left")
     for name in ("quantity", "value", "target", "miss"):
         table.add_column(name, justify="left" if name == "quantity" else "right")
 
     def row(label: str, value: float | None, fmt: str, goal: float | None = None) -> None:
-        text = "—" if value is None else format(value, fmt)
-        goal_text = "" if goal is None else format(goal, fmt)
-        miss = "" if goal is None or value is None else format(value - goal, "+" + fmt)
+        text = "—" if value is None else number(value, fmt)
+        goal_text = "" if goal is None else number(goal, fmt)
+        miss = "" if goal is None or value is None else number(value - goal, "+" + fmt)
         table.add_row(label, text, goal_text, miss)
 
     row("time (s)", final["time_s"], ".2f")
@@ -150,4 +153,30 @@ def _print_summary(summary: dict, cfg) -> None:
     row("apogee altitude (km)", orbit["apogee_altitude_km"], ".2f")
     row("eccentricity", orbit["eccentricity"], ".5f")
     row("inclination (deg)", orbit["inclination_deg"], ".3f")
-    Console().print(table)
+    Console(highlight=False).print(table)
+
+
+def verdict_line(summary: dict) -> str:
+    """Whether the flight reached its target, and if not, by how much it missed what."""
+    if "reached" not in summary:
+        return ""
+    tol = summary["tolerances"]
+    within = (f"within {tol['altitude_m']:g} m, {tol['speed_mps']:g} m/s, "
+              f"{tol['flight_path_angle_deg']:g} deg")
+    if summary["reached"]:
+        return f"target reached ({within})"
+    if summary["status"] != "ok":
+        return f"target not reached: the flight ended '{summary['status']}'"
+    misses = summary["misses"]
+    words = []
+    for key, name, unit, scale, fmt in (
+            ("altitude_m", "altitude", "km", 1e-3, "+.3f"),
+            ("speed_mps", "speed", "m/s", 1.0, "+.2f"),
+            ("flight_path_angle_deg", "flight-path angle", "deg", 1.0, "+.3f")):
+        miss = misses[key]
+        if miss is None or abs(miss) > tol[key]:
+            words.append(f"{name} {'?' if miss is None else number(miss * scale, fmt)} {unit}")
+    perigee = summary["orbit"]["perigee_altitude_km"]
+    orbit = ("; not an orbit: perigee below the surface" if perigee is not None and perigee < 0
+             else "")
+    return f"target NOT reached ({within}): misses {', '.join(words)}{orbit}"

@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import difflib
 import math
 import tomllib
+import typing
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -41,7 +43,7 @@ def read_toml(path: str | Path, prefix: str) -> dict[str, Any]:
     prefix = printable(prefix)
     _regular_file(file, prefix)
     try:
-        return tomllib.loads(file.read_text())
+        return tomllib.loads(file.read_text(encoding="utf-8-sig"))
     except OSError as exc:
         raise ConfigError(f"{prefix}: cannot read it ({exc.strerror})") from None
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
@@ -93,7 +95,7 @@ def load_config(path: str | Path | None = None, *, vehicle: str | None = None) -
     shown = printable(str(file))
     _regular_file(file, f"config file {shown}")
     try:
-        text = file.read_text()
+        text = file.read_text(encoding="utf-8-sig")
     except OSError as exc:
         raise ConfigError(f"cannot read config file {shown}: {exc.strerror}") from None
     except UnicodeDecodeError:
@@ -123,7 +125,8 @@ def with_law(config: Config, name: str) -> Config:
     try:
         return type(config).model_validate(data, strict=False)
     except ValidationError as exc:
-        raise ConfigError(f"law '{name}': {describe_validation_error(exc)}") from None
+        raise ConfigError(f"law '{name}': {describe_validation_error(exc, model=Config)}") \
+            from None
 
 
 def _looks_like_path(table: str) -> bool:
@@ -134,7 +137,7 @@ def parse_config(text: str, source: str = "config") -> Config:
     """Validate TOML text into a Config, raising ConfigError with a one-line message."""
     source = printable(source)
     try:
-        data = tomllib.loads(text)
+        data = tomllib.loads(text.removeprefix("\ufeff"))  # a BOM some editors write
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"{source}: not valid TOML: {_short(exc)}") from None
     except (ValueError, RecursionError) as exc:  # a huge integer literal, or deep nesting
@@ -148,7 +151,7 @@ def parse_config(text: str, source: str = "config") -> Config:
     try:
         return Config.model_validate(data)
     except ValidationError as exc:
-        raise ConfigError(f"{source}: {describe_validation_error(exc)}") from None
+        raise ConfigError(f"{source}: {describe_validation_error(exc, model=Config)}") from None
 
 
 def _over_base(data: dict[str, Any], source: str) -> dict[str, Any]:
@@ -223,14 +226,17 @@ def reject_non_finite(data: Any, source: str) -> None:
 
 
 def describe_validation_error(exc: ValidationError,
-                              template: str = "ascent config show") -> str:
-    """One line naming each failing field (dotted path) and what it allows."""
+                              template: str = "ascent config show",
+                              model: type[BaseModel] | None = None) -> str:
+    """One line naming each failing field (dotted path) and what it allows; an unknown key
+    gets the closest known one and the keys its table takes (when ``model``, the validated
+    class, is given)."""
     parts = []
     for error in exc.errors(include_url=False):
         where = _dotted(error["loc"])
         kind = error["type"]
         if kind == "extra_forbidden":
-            message = f"unknown key (check its spelling against `{template}`)"
+            message = _unknown_key(error["loc"], model, template)
         elif kind == "missing":
             message = "required but missing"
         else:
@@ -239,6 +245,46 @@ def describe_validation_error(exc: ValidationError,
                 message += f", got {_input(error['input'])}"
         parts.append(f"{where}: {message}" if where else message)
     return _cut(printable("; ".join(parts)), MAX_MESSAGE)
+
+
+def _unknown_key(loc: tuple[int | str, ...], model: type[BaseModel] | None,
+                 template: str) -> str:
+    """"unknown key" with the nearest spelling and the keys its table takes, where the
+    model can say; otherwise a pointer to the template."""
+    known = _keys_at(model, loc[:-1]) if model is not None else None
+    if not known:
+        return f"unknown key (check its spelling against `{template}`)"
+    key = str(loc[-1])
+    near = difflib.get_close_matches(key, known, n=1, cutoff=0.6)
+    hint = f"did you mean '{near[0]}'? " if near else ""
+    return _cut(f"unknown key; {hint}this table takes {', '.join(known)} (see `{template}`)",
+                400)
+
+
+def _keys_at(model: type[BaseModel], loc: tuple[int | str, ...]) -> list[str] | None:
+    """The keys of the table at ``loc`` of ``model`` (its TOML names), or None where the
+    location leaves the models (a union pydantic names, a free-form table)."""
+    current: Any = model
+    for part in loc:
+        if isinstance(part, int):
+            continue  # an array of tables: its element's model is already current
+        fields = getattr(current, "model_fields", None)
+        if fields is None or part not in fields:
+            return None
+        current = _model_in(fields[part].annotation)
+        if current is None:
+            return None
+    fields = getattr(current, "model_fields", None)
+    return None if fields is None else [name for name in fields if not name.startswith("_")]
+
+
+def _model_in(annotation: Any) -> type[BaseModel] | None:
+    """The one pydantic model inside ``annotation`` (``X | None``, ``list[X]``, ``tuple[X,
+    ...]``), or None."""
+    if isinstance(annotation, type) and issubclass(annotation, BaseModel):
+        return annotation
+    found = [m for m in map(_model_in, typing.get_args(annotation)) if m is not None]
+    return found[0] if len(found) == 1 else None
 
 
 def _input(value: Any) -> str:

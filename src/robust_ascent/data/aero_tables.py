@@ -87,7 +87,7 @@ def load_aero_table(name_or_path: str) -> AeroTable:
             f"({', '.join(packaged_tables())}) nor a CSV file"
         )
     try:
-        text = path.read_text()
+        text = path.read_text(encoding="utf-8-sig")
     except (OSError, UnicodeDecodeError) as exc:
         raise ConfigError(f"vehicle.aerodynamics.table: cannot read '{path}' as text: {exc}") \
             from None

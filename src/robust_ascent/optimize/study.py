@@ -133,5 +133,5 @@ def load_study(path: str | Path | None = None) -> Study:
         return Study.model_validate(data)
     except ValidationError as exc:
         raise ConfigError(f"{printable(str(file))}: "
-                          f"{describe_validation_error(exc, 'ascent study show')}") \
+                          f"{describe_validation_error(exc, 'ascent study show', model=Study)}") \
             from None

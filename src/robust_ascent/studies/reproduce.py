@@ -259,7 +259,8 @@ def load_run_file(path: str | Path) -> tuple[Config, Study, Settings]:
         try:
             parsed[table] = model.model_validate(data[table])
         except ValidationError as exc:
-            raise ConfigError(f"{source}: [{table}] {describe_validation_error(exc)}") \
+            raise ConfigError(f"{source}: [{table}] "
+                              f"{describe_validation_error(exc, model=model)}") \
                 from None
     config, study, run = parsed["config"], parsed["study"], parsed["reproduce"]
     settings = Settings(samples=run.samples, seed=run.seed, quick=run.quick)

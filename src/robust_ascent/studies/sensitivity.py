@@ -70,6 +70,14 @@ def sobol_indices(names: Sequence[str], values: np.ndarray, seed: int) -> dict[s
     return out
 
 
+WIDE_INTERVAL = 0.25
+"""A 95 % half-width (a quarter of the indices' range, 0 to 1) above which the indices say
+little (N = 256 on the paper's vehicle: +-0.17 to 0.23; N = 8: up to +-1)."""
+NOISE_FLOOR = 0.01
+"""How far an index may stray past a bound it cannot cross (S1 <= ST, S >= 0) before the
+result says so: the estimators' own rounding at large N is far below it."""
+
+
 @dataclass(frozen=True)
 class SensitivityResult:
     """Sobol indices of each output; ``as_json()`` is ``ascent sensitivity --json``."""
@@ -90,6 +98,38 @@ class SensitivityResult:
         total = self.outputs[output]["ST"]
         return max(total, key=lambda n: total[n])
 
+    def dominance_resolved(self, output: str) -> bool:
+        """True when the dominant parameter's total index exceeds every other's beyond their
+        95 % intervals (ST - conf of the first above ST + conf of each other)."""
+        data = self.outputs[output]
+        total, conf = data["ST"], data["ST_conf"]
+        first = self.dominant(output)
+        return all(total[first] - conf[first] > total[n] + conf[n] for n in total if n != first)
+
+    def warnings(self, output: str) -> list[str]:
+        """What makes ``output``'s indices unreliable: intervals too wide to rank with,
+        first-order indices above total ones or negative (impossible but for sampling
+        noise), a dominant parameter not told apart from the next. Empty when none."""
+        data = self.outputs[output]
+        found = []
+        widest = max(max(data["S1_conf"].values()), max(data["ST_conf"].values()))
+        if widest > WIDE_INTERVAL:
+            found.append(f"95 % intervals up to +-{widest:.2f}: the indices are not known "
+                         f"to better than that at N = {self.base_samples}")
+        above = [n for n in self.parameters
+                 if data["S1"][n] > data["ST"][n] + NOISE_FLOOR]
+        if above:
+            found.append(f"first-order above total index for {', '.join(above)} "
+                         "(sampling noise)")
+        negative = [n for n in self.parameters
+                    if min(data["S1"][n], data["ST"][n]) < -NOISE_FLOOR]
+        if negative:
+            found.append(f"negative index for {', '.join(negative)} (sampling noise)")
+        if not self.dominance_resolved(output):
+            found.append(f"{self.dominant(output)} is not told apart from the next parameter "
+                         "within the 95 % intervals")
+        return found
+
     def as_json(self) -> dict[str, Any]:
 
         return strict_json({
@@ -97,6 +137,9 @@ class SensitivityResult:
             "samples": self.base_samples, "trajectories": self.trajectories,
             "seed": self.seed, "failed": self.failed, "wall_time_s": self.wall_time_s,
             "dominant": {name: self.dominant(name) for name in self.outputs},
+            "dominance_resolved": {name: self.dominance_resolved(name)
+                                   for name in self.outputs},
+            "warnings": {name: self.warnings(name) for name in self.outputs},
             "outputs": self.outputs})
 
 
