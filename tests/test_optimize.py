@@ -126,6 +126,9 @@ def test_reported_best_flies_again_with_simulate(config, capsys):
         best["miss"]["speed_mps"], abs=1e-9)
     assert flown["final"]["inertial_flight_path_angle_deg"] == pytest.approx(
         best["miss"]["flight_path_angle_deg"], abs=1e-9)
+    # the same verdict, on the same tolerances (the paper's): simulate and the optimiser agree
+    assert best["tolerances"] == flown["tolerances"]
+    assert best["reached"] is flown["reached"]
 
 
 def test_robust_best_flies_again_and_its_sigma_reproduces(config):

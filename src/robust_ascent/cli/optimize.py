@@ -194,6 +194,11 @@ def _print_optimization(result: Any) -> None:
                   f"no (violation {best.get('violation', float('nan')):.3g})")
     if best.get("depleted"):
         table.add_row("status", "depleted (cut-off not reached)")
+    if "reached" in best:
+        tol = best["tolerances"]
+        table.add_row("nominal flight reached the target",
+                      f"{'yes' if best['reached'] else 'no'} (within {tol['altitude_m']:g} m, "
+                      f"{tol['speed_mps']:g} m/s, {tol['flight_path_angle_deg']:g} deg)")
     table.add_row("miss: altitude (m)", f"{best['miss']['altitude_m']:+.1f}")
     table.add_row("miss: speed (m/s)", f"{best['miss']['speed_mps']:+.2f}")
     table.add_row("miss: flight-path angle (deg)", f"{best['miss']['flight_path_angle_deg']:+.3f}")

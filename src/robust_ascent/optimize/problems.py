@@ -92,6 +92,12 @@ class Evaluation:
         with np.errstate(divide="ignore"):
             return r.k1 / mass_t + r.k2 * self.sigma_std
 
+    def nominal_reached(self, study: Study) -> np.ndarray:
+        """(P,) bool: the nominal flight ended 'ok' (not depleted) within the study's
+        tolerances of every target (the chance constraint aside)."""
+        return np.all(self.violations(study)[:, :3] <= 0.0, axis=1) & self.nominal_ok \
+            & ~self.nominal_depleted
+
     def feasible(self, study: Study) -> np.ndarray:
         return np.all(self.violations(study) <= 0.0, axis=1)
 

@@ -224,7 +224,8 @@ def _summarize(state: dict[str, Any], algo: Any, evaluator: DesignEvaluator,
 def design_record(evaluation: Evaluation, i: int, study: Study, mode: str,
                   law: GuidanceLaw = PAPER_PITCH_PROGRAM) -> dict[str, Any]:
     """The JSON object of one design: x (keyed by the law's names), final mass, objective,
-    feasibility, misses, sigma."""
+    feasibility, whether the nominal flight reached the target, misses and the tolerances,
+    sigma."""
     objectives = evaluation.objectives(study, mode)
     record: dict[str, Any] = {
         **law.design_dict(evaluation.designs[i]),
@@ -235,7 +236,9 @@ def design_record(evaluation: Evaluation, i: int, study: Study, mode: str,
         "violation": float(evaluation.total_violation(study)[i]),
         "status_ok": bool(evaluation.nominal_ok[i] and not evaluation.nominal_depleted[i]),
         "depleted": bool(evaluation.nominal_depleted[i]),
+        "reached": bool(evaluation.nominal_reached(study)[i]),
         "miss": {name: float(evaluation.miss[i, j]) for j, name in enumerate(MISS_NAMES)},
+        "tolerances": study.constraints.tolerances.model_dump(),
     }
     if mode != "deterministic":
         std = float(evaluation.altitude_std_m[i])
