@@ -33,13 +33,20 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("robust_ascent.optimize",),
     ("robust_ascent.studies",),
     ("robust_ascent.report",),
-    ("robust_ascent.cli", "robust_ascent.__main__"),
+    ("robust_ascent.cli", "robust_ascent.entry", "robust_ascent.__main__"),
     ("robust_ascent",),  # the package's face: load_config, simulate
 )
 """Bottom to top; a module belongs to the layer of the longest prefix that names it."""
 DEFERRED = ("matplotlib", "dask", "distributed", "SALib")
 """Heavy optional libraries a function may import where it needs them, with a comment that
 starts "# deferred" and says why."""
+DEFERRED_WITHIN = {
+    "robust_ascent.entry": ("robust_ascent.cli",),
+    "robust_ascent": ("robust_ascent.config", "robust_ascent.simulate"),
+}
+"""The package's own modules a function may defer, with a "# deferred" comment: the entry
+point loads the command only once it has taken Ctrl-C, and the package's face, which every
+command imports first, loads load_config and simulate on their first use (PEP 562)."""
 PLATFORM_OPTIONAL = ("fcntl",)
 """Standard modules missing on some platforms: imported where their absence is handled (with
 any comment saying so)."""
@@ -186,7 +193,7 @@ def misplaced_local_imports(edges: list[Edge]) -> list[Edge]:
     """Imports inside functions that do not defer a heavy optional library with a comment
     "# deferred: why", or a platform-optional module with a comment."""
     def allowed(e: Edge) -> bool:
-        if e.imported.startswith(DEFERRED):
+        if e.imported.startswith((*DEFERRED, *DEFERRED_WITHIN.get(e.importer, ()))):
             return e.comment.startswith("# deferred")
         return e.imported.startswith(PLATFORM_OPTIONAL) and e.comment != ""
 
@@ -259,13 +266,35 @@ def test_the_checks_catch_an_injected_circle_and_an_upward_import():
                 Edge("robust_ascent.physics.eom", "matplotlib.pyplot", path, 3, True,
                      "# plotting"),
                 Edge("robust_ascent.physics.eom", "matplotlib.pyplot", path, 4, True,
-                     "# deferred: slow to import")]
+                     "# deferred: slow to import"),
+                Edge("robust_ascent.entry", "robust_ascent.config", path, 5, True,
+                     "# deferred: not the command"),
+                Edge("robust_ascent.entry", "robust_ascent.cli", path, 6, True, "# the command"),
+                Edge("robust_ascent.entry", "robust_ascent.cli", path, 7, True,
+                     "# deferred: the command")]
     found = circles(injected)
     assert any({"robust_ascent.physics.eom", "robust_ascent.studies.montecarlo"} <= set(c)
                for c in found)
     assert any(e.importer == "robust_ascent.physics.eom" for e in upward(injected))
     misplaced = {e.line for e in misplaced_local_imports(injected)}
     assert {2, 3} <= misplaced and 4 not in misplaced  # a heavy library needs "# deferred"
+    assert {5, 6} <= misplaced and 7 not in misplaced  # the entry point defers the cli only
+
+
+def test_the_face_and_the_entry_point_load_no_numerical_library():
+    """What runs before the command takes Ctrl-C stays light: the package's face and the
+    entry point load neither numpy nor pydantic, nor the command; the face's names still
+    load on first use."""
+    probe = ("import sys, robust_ascent, robust_ascent.entry; "
+             "heavy = [m for m in ('numpy', 'scipy', 'numba', 'pydantic', 'rich', "
+             "'robust_ascent.cli') if m in sys.modules]; "
+             "from robust_ascent import simulate, load_config, Config, SimulationResult; "
+             "import robust_ascent.simulate; "
+             "print(heavy, callable(robust_ascent.simulate), callable(load_config))")
+    done = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True,
+                          timeout=120)
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert done.stdout.split() == ["[]", "True", "True"]
 
 
 @pytest.mark.parametrize("module", [

@@ -11,9 +11,9 @@ from contextlib import contextmanager
 
 @contextmanager
 def sigint_deferred() -> Iterator[None]:
-    """Run the block whole; a Ctrl-C that arrives meanwhile is raised as KeyboardInterrupt
-    when it ends, also when it ends in an error. Outside the main thread (where Python
-    cannot take signals) a no-op."""
+    """Run the block whole; a Ctrl-C that arrives meanwhile is handed, when it ends (also in
+    an error), to the handler that was there before (Python's raises KeyboardInterrupt).
+    Outside the main thread (where Python cannot take signals) a no-op."""
     if threading.current_thread() is not threading.main_thread():
         yield
         return
@@ -24,4 +24,7 @@ def sigint_deferred() -> Iterator[None]:
     finally:
         signal.signal(signal.SIGINT, previous if previous is not None else signal.SIG_DFL)
         if caught:  # the user's Ctrl-C wins over whatever else ended the block
-            raise KeyboardInterrupt
+            if callable(previous):
+                previous(signal.SIGINT, None)
+            else:
+                raise KeyboardInterrupt
