@@ -11,10 +11,11 @@ Ctrl-C before any of them loads (robust_ascent.entry).
 from __future__ import annotations
 
 import sys
-from types import ModuleType
-from typing import TYPE_CHECKING, Any
 
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without loading typing (mypy reads the name)
 if TYPE_CHECKING:
+    from typing import Any
+
     from robust_ascent.config import Config, load_config
     from robust_ascent.simulate import SimulationResult, simulate
 
@@ -41,6 +42,12 @@ def __getattr__(name: str) -> Any:
 
 def __dir__() -> list[str]:
     return sorted({*globals(), *__all__})
+
+
+if TYPE_CHECKING:
+    from types import ModuleType
+else:
+    ModuleType = type(sys)  # types.ModuleType, without loading types
 
 
 class _Face(ModuleType):

@@ -1,7 +1,12 @@
 """``python -m robust_ascent`` is the ``ascent`` command (robust_ascent.entry)."""
 
+import os
 import sys
 
-from robust_ascent.entry import main
+try:
+    from robust_ascent.entry import EXIT_INTERRUPTED, main
+except KeyboardInterrupt:  # before the entry point could take Ctrl-C: its line and status
+    os.write(2, b"interrupted\n")
+    os._exit(130)
 
 sys.exit(main())

@@ -12,18 +12,21 @@ stderr and exit status 130:
   (robust_ascent.cli turns it into the line); a further Ctrl-C while it stops is ignored, so
   that this clean-up is never cut in two.
 
-This module imports only what the interpreter has loaded already (no numerical library), so
-that it takes effect within microseconds of the start of ``main``.
+This module imports only what the interpreter has loaded already (not even ``signal``, whose
+enum costs 10 ms), so that it takes effect within a millisecond of the interpreter's start-up.
 """
 
 from __future__ import annotations
 
+import _signal as signal  # the interpreter's own, loaded already (signal loads enum: 10 ms)
 import atexit
 import os
-import signal
 import sys
-from types import FrameType
-from typing import NoReturn
+
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without loading typing (mypy reads the name)
+if TYPE_CHECKING:
+    from types import FrameType
+    from typing import NoReturn
 
 EXIT_INTERRUPTED = 130
 
@@ -36,17 +39,17 @@ def _say_interrupted() -> None:
     global _said
     if not _said:
         _said = True
-        try:
+        try:  # noqa: SIM105 - contextlib is not loaded yet, and costs milliseconds
             sys.stdout.flush()  # what a finished command printed stays printed
         except (OSError, ValueError, RuntimeError):  # closed pipe, closed file, mid-write
             pass
-        try:
+        try:  # noqa: SIM105
             os.write(2, b"interrupted\n")  # no buffer to be caught half-way through
         except OSError:
             pass
 
 
-def _exit_now(signum: int = signal.SIGINT, frame: FrameType | None = None) -> NoReturn:
+def _exit_now(signum: int = 0, frame: FrameType | None = None) -> NoReturn:
     """Ctrl-C while nothing is under way: the line, and exit status 130 at once."""
     _say_interrupted()
     os._exit(EXIT_INTERRUPTED)
@@ -68,7 +71,7 @@ def _exit_as_returned() -> None:
         signal.signal(signal.SIGINT, signal.SIG_IGN)
         return
     for stream in (sys.stdout, sys.stderr):
-        try:
+        try:  # noqa: SIM105
             stream.flush()
         except (OSError, ValueError):  # a reader that went away: nothing more to tell it
             pass
