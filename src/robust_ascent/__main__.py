@@ -4,7 +4,7 @@ import os
 import sys
 
 try:
-    from robust_ascent.entry import EXIT_INTERRUPTED, main
+    from robust_ascent.entry import main
 except KeyboardInterrupt:  # before the entry point could take Ctrl-C: its line and status
     os.write(2, b"interrupted\n")
     os._exit(130)

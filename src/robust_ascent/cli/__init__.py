@@ -49,6 +49,7 @@ def out_folder(text: str) -> Path:
 
 
 VEHICLES = " | ".join(PACKAGED_VEHICLES)
+NO_PROGRESS = "no progress on stderr (a bar on a terminal, else a line every 5 s)"
 DESCRIPTIONS = {
     "config": (
         "Show a packaged configuration (vehicle, mission, Earth, numerics, uncertainty) as TOML "
@@ -167,7 +168,7 @@ def build_parser() -> argparse.ArgumentParser:
                     help="stop once the 95%% interval of sigma(h_f) is narrower than this")
     mc.add_argument("--json", action="store_true", help="print one JSON object")
     _add_out(mc, "folder for samples, summary and figures")
-    mc.add_argument("--no-progress", action="store_true", help="no progress bar")
+    mc.add_argument("--no-progress", action="store_true", help=NO_PROGRESS)
 
     se = commands.add_parser(
         "sensitivity", help="Sobol indices of each uncertain parameter (SALib)",
@@ -183,7 +184,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_executor(se, "flights", "Dask scheduler address")
     se.add_argument("--json", action="store_true", help="print one JSON object")
     _add_out(se, "folder for sensitivity.json and a bar chart")
-    se.add_argument("--no-progress", action="store_true", help="no progress bar")
+    se.add_argument("--no-progress", action="store_true", help=NO_PROGRESS)
 
     op = commands.add_parser(
         "optimize", help="deterministic, robust or Pareto optimisation",
@@ -204,7 +205,7 @@ def build_parser() -> argparse.ArgumentParser:
     op.add_argument("--json", action="store_true", help="print one JSON object")
     _add_out(op, "folder for checkpoints, result and figures")
     op.add_argument("--resume", type=out_folder, metavar="DIR", help="continue the run in DIR")
-    op.add_argument("--no-progress", action="store_true", help="no progress bar")
+    op.add_argument("--no-progress", action="store_true", help=NO_PROGRESS)
 
     rp = commands.add_parser(
         "reproduce", help="the paper's study end to end, with a report",
@@ -221,7 +222,7 @@ def build_parser() -> argparse.ArgumentParser:
                     help="replace the results already in --out")
     rp.add_argument("--from", dest="from_file", type=path_argument, metavar="RUN_TOML",
                     help="repeat a run exactly from its run.toml")
-    rp.add_argument("--no-progress", action="store_true", help="no progress display")
+    rp.add_argument("--no-progress", action="store_true", help=NO_PROGRESS)
     return parser
 
 

@@ -1,20 +1,11 @@
-"""Helpers shared by the ``ascent`` commands: parsing, defaults, progress bars."""
+"""Helpers shared by the ``ascent`` commands: parsing, defaults, the output folder (progress:
+cli.progress)."""
 
 from __future__ import annotations
 
 import argparse
 import sys
 from typing import Any, NoReturn
-
-from rich.console import Console
-from rich.progress import (
-    BarColumn,
-    MofNCompleteColumn,
-    Progress,
-    TextColumn,
-    TimeElapsedColumn,
-    TimeRemainingColumn,
-)
 
 from robust_ascent.config import load_config, with_law
 from robust_ascent.config.io import printable
@@ -116,35 +107,3 @@ def say_written(out: Any, names: list[str], kept: list[str] | None = None) -> No
     print(printable(f"wrote {len(names)} file{'s' if len(names) != 1 else ''} to {out}: "
                     f"{shown}" + (f"; your files of the same names were kept as "
                                   f"{listing(kept)}" if kept else "")), file=sys.stderr)
-
-
-def rich_progress(label: str, *extra: Any, transient: bool = True) -> Any:
-    """A rich Progress on stderr: label, bar, done/total, ``extra`` columns, elapsed time."""
-    return Progress(TextColumn(label), BarColumn(), MofNCompleteColumn(), *extra,
-                    TimeElapsedColumn(), console=Console(stderr=True), transient=transient)
-
-
-class ProgressBar:
-    """A rich progress bar on stderr, shown only on a terminal."""
-
-    def __init__(self, total: int | None, enabled: bool) -> None:
-        self.total = total
-        self.enabled = enabled and sys.stderr.isatty()
-        self._bar: Any = None
-
-    def __enter__(self) -> Any:
-        if not self.enabled:
-            return None
-
-        self._bar = rich_progress("trajectories", TimeRemainingColumn())
-        self._bar.start()
-        task = self._bar.add_task("mc", total=self.total)
-
-        def update(done: int, total: int) -> None:
-            self._bar.update(task, completed=done, total=total)
-
-        return update
-
-    def __exit__(self, *exc: object) -> None:
-        if self._bar is not None:
-            self._bar.stop()

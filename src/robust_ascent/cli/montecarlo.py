@@ -10,7 +10,8 @@ from typing import Any
 from rich.console import Console
 from rich.table import Table
 
-from robust_ascent.cli.common import ProgressBar, check_out, config_and_design, write_out
+from robust_ascent.cli.common import check_out, config_and_design, write_out
+from robust_ascent.cli.progress import ProgressBar
 from robust_ascent.optimize import load_study
 from robust_ascent.report.montecarlo import write_montecarlo_outputs
 from robust_ascent.studies.montecarlo import drawn_histories, run_montecarlo

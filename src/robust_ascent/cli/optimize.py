@@ -11,10 +11,10 @@ from typing import Any
 from pydantic import ValidationError
 from rich.console import Console
 from rich.markup import escape
-from rich.progress import TextColumn
 from rich.table import Table
 
-from robust_ascent.cli.common import ProgressBar, load_cli_config, rich_progress, say_written
+from robust_ascent.cli.common import load_cli_config, say_written
+from robust_ascent.cli.progress import GenerationProgressBar
 from robust_ascent.config.io import describe_validation_error
 from robust_ascent.errors import ConfigError
 from robust_ascent.guidance import law_named
@@ -151,26 +151,6 @@ def _print_front(result: Any) -> None:
                  if result.extra.get("penalty") else
                  "the starred one has the best eq. (15) score, its violation not counted"),
               file=sys.stderr)
-
-
-class GenerationProgressBar(ProgressBar):
-    """Progress over generations: best objective, feasibility and trajectories per second."""
-
-    def __enter__(self) -> Any:
-        if not self.enabled:
-            return None
-
-        self._bar = rich_progress("generation", TextColumn("{task.fields[status]}"))
-        self._bar.start()
-        task = self._bar.add_task("opt", total=self.total, status="")
-
-        def update(row: dict[str, Any]) -> None:
-            status = (f"best {row['best_objective']:.5g}  "
-                      f"{'feasible' if row['feasible'] else 'infeasible'}  "
-                      f"{row['trajectories_per_second']:,.0f} traj/s")
-            self._bar.update(task, completed=row["generation"], status=status)
-
-        return update
 
 
 def _print_optimization(result: Any) -> None:

@@ -3,11 +3,10 @@
 from __future__ import annotations
 
 import argparse
-import sys
 import time
-from typing import Any
 
-from robust_ascent.cli.common import check_out, rich_progress, write_out
+from robust_ascent.cli.common import check_out, write_out
+from robust_ascent.cli.progress import StageProgress
 from robust_ascent.config import load_config
 from robust_ascent.errors import ConfigError
 from robust_ascent.optimize import Study
@@ -45,21 +44,9 @@ def cmd_reproduce(args: argparse.Namespace) -> None:
             raise ConfigError(f"--seed {seed}: must be a non-negative integer below 2^63")
         settings = Settings(samples=samples, seed=seed, quick=args.quick)
     check_out(args)
-    show = not args.no_progress and sys.stderr.isatty()
-    if show:
-        bars = rich_progress("{task.description:<28}", transient=False)
-        tasks: dict[str, Any] = {}
-
-        def stage(name: str) -> None:
-            tasks[name] = bars.add_task(name, total=None)
-
-        def advance(name: str, done: int, total: int) -> None:
-            bars.update(tasks[name], completed=done, total=total)
-
-        with bars:
-            rep = run_reproduction(cfg, study, settings, stage=stage, advance=advance)
-    else:
-        rep = run_reproduction(cfg, study, settings)
+    with StageProgress(enabled=not args.no_progress) as progress:
+        rep = run_reproduction(cfg, study, settings, stage=progress.stage,
+                               advance=progress.advance)
 
     write_out(args, lambda folder: write_reproduction(rep, folder, study, args.out))
     print((args.out / "table3.md").read_text())

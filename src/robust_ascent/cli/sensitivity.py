@@ -9,7 +9,8 @@ import sys
 from rich.console import Console
 from rich.table import Table
 
-from robust_ascent.cli.common import ProgressBar, check_out, config_and_design, write_out
+from robust_ascent.cli.common import check_out, config_and_design, write_out
+from robust_ascent.cli.progress import ProgressBar
 from robust_ascent.report.sensitivity import write_sensitivity_outputs
 from robust_ascent.studies.sensitivity import run_sensitivity
 
