@@ -2,60 +2,99 @@
 
 A terminal sends SIGINT to the whole foreground process group, so the tests start ``ascent``
 in a group of its own and signal the group, as a terminal would. They are real processes
-(no mocks): workers forked, a LocalCluster started, a run under way.
+(no mocks): workers forked, a LocalCluster started, a run under way. A run is under way once
+its first progress line is out (cli/progress.py): the tests wait for that line, never for a
+time; ASCENT_PROGRESS_INTERVAL keeps it the only one.
 """
 
 from __future__ import annotations
 
 import os
+import re
 import signal
 import subprocess
 import sys
+import threading
 import time
+from pathlib import Path
 
 import psutil
 import pytest
 
 # One flight takes ~0.1-0.2 ms per core, so this run lasts minutes: it is always interrupted.
-LONG_RUN = ["montecarlo", "--samples", "2000000", "--chunk", "2000", "--no-progress"]
+LONG_RUN = ["montecarlo", "--samples", "2000000", "--chunk", "2000"]
 STOP_WITHIN_S = 20  # seconds from Ctrl-C to exit; generous for a loaded 2-core CI machine
+FLYING_WITHIN_S = 600  # bound on start-up, first compilation of the kernels included
+FLYING = re.compile(r"progress: [\d,]+/2,000,000 trajectories \(")
 
 
-def _start(executor: str) -> subprocess.Popen[str]:
-    def own_group() -> None:
-        signal.signal(signal.SIGINT, signal.SIG_DFL)  # pytest's children may inherit SIG_IGN
-        os.setpgrp()
+class Ascent:
+    """``python -m robust_ascent ARGS`` in a process group of its own; stderr read as it
+    comes, one progress line at most (the first: the run is flying)."""
 
-    argv = [sys.executable, "-m", "robust_ascent", *LONG_RUN, "--executor", executor]
+    def __init__(self, argv: list[str], cwd: Path | None = None) -> None:
+        def own_group() -> None:
+            signal.signal(signal.SIGINT, signal.SIG_DFL)  # pytest's children may inherit SIG_IGN
+            os.setpgrp()
+
+        env = {**os.environ, "ASCENT_PROGRESS_INTERVAL": "1e9"}
+        self.process = subprocess.Popen([sys.executable, "-m", "robust_ascent", *argv],
+                                        stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                                        text=True, preexec_fn=own_group, cwd=cwd, env=env)
+        self.pid = self.process.pid
+        self.lines: list[str] = []
+        self.flying = threading.Event()
+        self._reader = threading.Thread(target=self._read, daemon=True)
+        self._reader.start()
+
+    def _read(self) -> None:
+        assert self.process.stderr is not None
+        for line in self.process.stderr:
+            self.lines.append(line.rstrip("\n"))
+            if FLYING.match(line):
+                self.flying.set()
+
+    def interrupt(self) -> None:
+        os.killpg(self.pid, signal.SIGINT)
+
+    def wait(self, timeout_s: float) -> tuple[int, list[str]]:
+        """Exit status and stderr lines; fails (killing the group) if it runs on."""
+        try:
+            code = self.process.wait(timeout=timeout_s)
+        except subprocess.TimeoutExpired:
+            os.killpg(self.pid, signal.SIGKILL)
+            self.process.wait()
+            pytest.fail(f"still running {timeout_s} s after Ctrl-C; stderr: {self.lines}")
+        self._reader.join(timeout=10)
+        return code, self.lines
+
+
+def _start(executor: str, progress: bool = False) -> Ascent:
+    argv = [*LONG_RUN, "--executor", executor, *([] if progress else ["--no-progress"])]
     if executor != "threads":
         argv += ["--workers", "2"]
-    return subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            preexec_fn=own_group)
+    return Ascent(argv)
 
 
-def _wait_for_children(process: subprocess.Popen[str], count: int, timeout_s: float,
-                       ) -> list[psutil.Process]:
+def _wait_for_children(run: Ascent, count: int, timeout_s: float) -> list[psutil.Process]:
     deadline = time.monotonic() + timeout_s
     while time.monotonic() < deadline:
-        children = psutil.Process(process.pid).children(recursive=True)
-        if len(children) >= count or process.poll() is not None:
+        children = psutil.Process(run.pid).children(recursive=True)
+        if len(children) >= count or run.process.poll() is not None:
             return children
         time.sleep(0.05)
-    return psutil.Process(process.pid).children(recursive=True)
+    return psutil.Process(run.pid).children(recursive=True)
 
 
-def _interrupt_and_check(process: subprocess.Popen[str], children: list[psutil.Process]) -> None:
-    os.killpg(process.pid, signal.SIGINT)
+def _interrupt_and_check(run: Ascent, children: list[psutil.Process], before: int = 0) -> None:
+    """Ctrl-C: exit status 130 and, after the ``before`` lines printed until now, exactly one
+    line, ``interrupted``; no process left."""
+    run.interrupt()
     begin = time.monotonic()
-    try:
-        _, stderr = process.communicate(timeout=STOP_WITHIN_S)
-    except subprocess.TimeoutExpired:
-        os.killpg(process.pid, signal.SIGKILL)
-        process.communicate()
-        pytest.fail(f"still running {STOP_WITHIN_S} s after Ctrl-C")
+    code, lines = run.wait(STOP_WITHIN_S)
     took = time.monotonic() - begin
-    assert process.returncode == 130, stderr
-    assert stderr.strip().splitlines() == ["interrupted"], stderr
+    assert code == 130, lines
+    assert lines[before:] == ["interrupted"], lines
     _, alive = psutil.wait_procs(children, timeout=5)
     alive = [p for p in alive if p.status() != psutil.STATUS_ZOMBIE]
     for leftover in alive:
@@ -63,21 +102,56 @@ def _interrupt_and_check(process: subprocess.Popen[str], children: list[psutil.P
     assert not alive, f"left running after {took:.1f} s: {[p.cmdline()[:3] for p in alive]}"
 
 
+def _wait_until_flying(run: Ascent) -> None:
+    """Until the first progress line: a chunk is done, the next ones are in flight."""
+    if not run.flying.wait(FLYING_WITHIN_S):
+        os.killpg(run.pid, signal.SIGKILL)
+        pytest.fail(f"no progress line within {FLYING_WITHIN_S} s: {run.lines}")
+
+
 @pytest.mark.parametrize("executor", ["threads", "processes", "dask"])
 def test_ctrl_c_mid_run_stops_quietly(executor: str) -> None:
-    process = _start(executor)
+    run = _start(executor, progress=True)
+    _wait_until_flying(run)
     # threads: none; processes: fork server, resource tracker, 2 workers; dask: also nannies
-    children = _wait_for_children(process, {"threads": 0, "processes": 4, "dask": 4}[executor],
-                                  timeout_s=60)
-    time.sleep(3)  # into the run: chunks in flight
-    children = psutil.Process(process.pid).children(recursive=True) or children
-    _interrupt_and_check(process, children)
+    children = psutil.Process(run.pid).children(recursive=True)
+    assert len(children) >= {"threads": 0, "processes": 4, "dask": 4}[executor]
+    assert len(run.lines) == 1 and FLYING.match(run.lines[0]), run.lines
+    _interrupt_and_check(run, children, before=1)
 
 
 @pytest.mark.parametrize("executor", ["processes", "dask"])
 def test_ctrl_c_while_workers_start_stops_quietly(executor: str) -> None:
-    process = _start(executor)
-    children = _wait_for_children(process, 1, timeout_s=60)  # the first helper process is up
+    run = _start(executor)
+    children = _wait_for_children(run, 1, timeout_s=60)  # the first helper process is up
     time.sleep(0.3)
-    children = psutil.Process(process.pid).children(recursive=True) or children
-    _interrupt_and_check(process, children)
+    children = psutil.Process(run.pid).children(recursive=True) or children
+    _interrupt_and_check(run, children)
+
+
+@pytest.mark.parametrize("delay_s", [0.05, 0.2, 0.5, 1, 2])
+def test_ctrl_c_at_start_up(delay_s: float, tmp_path: Path) -> None:
+    """Ctrl-C while the interpreter starts, the command loads (numpy, numba, ...), the
+    configuration is read or the kernels compile: wherever it lands, one line and 130, and
+    nothing in --out or the working directory."""
+    run = Ascent([*LONG_RUN, "--no-progress", "--out", "out"], cwd=tmp_path)
+    time.sleep(delay_s)  # a start time, not a wait: where start-up is by then does not matter
+    _interrupt_and_check(run, [])
+    assert not any("Traceback" in line for line in run.lines)
+    assert sorted(p.name for p in tmp_path.iterdir()) == []
+
+
+def test_more_ctrl_c_while_it_stops_or_exits_change_nothing() -> None:
+    """Ctrl-C after Ctrl-C, from mid-run until the process has gone (through the stopping,
+    the interpreter's shut-down and its exit handlers): still one line and 130."""
+    run = _start("threads", progress=True)
+    _wait_until_flying(run)
+    while run.process.poll() is None:
+        try:
+            run.interrupt()
+        except ProcessLookupError:  # gone between the poll and the signal
+            break
+        time.sleep(0.002)  # a burst, not a wait for anything: how fast does not matter
+    code, lines = run.wait(STOP_WITHIN_S)
+    assert code == 130, lines
+    assert lines[1:] == ["interrupted"], lines
