@@ -64,7 +64,7 @@ def _print_montecarlo(summary: dict[str, Any]) -> None:
             continue
         table.add_row(label, *("—" if stats[c] is None else format(stats[c] * scale, fmt)
                                for c in columns))
-    console = Console(width=None if sys.stdout.isatty() else 110)
+    console = Console(width=None if sys.stdout.isatty() else 110, highlight=False)
     console.print(table)
     low, high = summary["altitude_m"]["std_ci95"]
     rate = summary["samples"] / summary["wall_time_s"] if summary["wall_time_s"] else 0.0

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import re
 import sys
 from pathlib import Path
 from typing import Any
@@ -140,10 +141,10 @@ def _print_front(result: Any) -> None:
         mass = p["mass_mean_kg"] if reliability else p["final_mass_kg"]
         table.add_row(*(f"{p[n]:.3f}" for n in names), f"{mass / 1e3:.2f}", spread,
                       f"{p['violation']:.3g}", "*" if starred else "")
-    Console().print(table)
+    Console(highlight=False).print(table)
     if len(shown) < len(front):
-        print(f"(every {len(front) // len(shown)}th design shown; all are in front.csv with "
-              "--out)")
+        print(f"(every {ordinal(len(front) // len(shown))} design shown; all are in front.csv "
+              "with --out)")
     if best is not None and not best["feasible"]:
         print("no design of the front meets the tolerances: "
               + ("the starred one has the best eq. (15) score on the penalised objectives, "
@@ -151,6 +152,49 @@ def _print_front(result: Any) -> None:
                  if result.extra.get("penalty") else
                  "the starred one has the best eq. (15) score, its violation not counted"),
               file=sys.stderr)
+
+
+def ordinal(n: int) -> str:
+    """1st, 2nd, 3rd, 4th, ..., 11th, 12th, 13th, ..., 21st."""
+    suffix = "th" if n % 100 in (11, 12, 13) else {1: "st", 2: "nd", 3: "rd"}.get(n % 10, "th")
+    return f"{n}{suffix}"
+
+
+READABLE_OBJECTIVES = {
+    "-m_f [t]": ("final mass (t)", -1.0),
+    "-mean m_f [t]": ("mean final mass (t)", -1.0),
+    "sigma(h_f) [m]": ("σ(h_f) (m)", 1.0),
+    "-P(success)": ("P(success)", -1.0),
+    "-P(success) (mean mass breaks ties)": ("P(success), mean mass breaking ties", -1.0),
+}
+"""The optimiser's objectives, minimised (a mass or a probability as its negative), by the
+name a reader knows them by and the sign that makes them read as such."""
+PENALISED = ", penalised by the violation"
+
+
+def objective_rows(label: str, objective: float | list[float]) -> list[tuple[str, str]]:
+    """(name, value) rows of the objective(s) the optimiser minimised, told as what they
+    are: the final mass as a positive number in t, maximised; a spread, minimised."""
+    values = objective if isinstance(objective, list) else [objective]
+    penalised = label.endswith(PENALISED)
+    bare = label.removesuffix(PENALISED)
+    names = (bare[1:-1].split(", ") if len(values) > 1 and bare.startswith("(")
+             else [bare])
+    margin = re.fullmatch(r"-\(mean m_f - (\S+) sigma\(m_f\)\) \[t\]", bare)
+    if len(names) != len(values):
+        names = [label] * len(values)
+    rows = []
+    for i, (name, value) in enumerate(zip(names, values, strict=True)):
+        if margin is not None:
+            readable, sign = f"mean final mass - {margin[1]} σ(m_f) (t)", -1.0
+        else:
+            readable, sign = READABLE_OBJECTIVES.get(name, (name, 1.0))
+        aim = "maximised" if sign < 0 else "minimised"
+        number = f"{sign * value:.1%}" if readable.startswith("P(") else f"{sign * value:.6g}"
+        which = f"objective {i + 1}" if len(values) > 1 else "objective"
+        rows.append((f"{which}: {readable}, {aim}" + (" (penalised)" if penalised else ""),
+                     number))
+    return rows
 
 
 def _print_optimization(result: Any) -> None:
@@ -165,11 +209,9 @@ def _print_optimization(result: Any) -> None:
         table.add_row(f"{variable.name.rsplit('_', 1)[0]} ({variable.unit})",
                       f"{best[variable.name]:.3f}")
     table.add_row("final mass (kg)", f"{best['final_mass_kg']:,.1f}")
-    objective = best["objective"]
-
-    label = escape(result.extra.get("objective_label", ""))  # "[t]" is not rich markup
-    table.add_row(f"objective {label}", ", ".join(f"{v:.6g}" for v in objective)
-                  if isinstance(objective, list) else f"{objective:.6g}")
+    for label, value in objective_rows(result.extra.get("objective_label", ""),
+                                       best["objective"]):
+        table.add_row(escape(label), value)  # escape: "[t]" is not rich markup
     table.add_row("feasible", "yes" if best["feasible"] else
                   f"no (violation {best.get('violation', float('nan')):.3g})")
     if best.get("depleted"):
@@ -183,7 +225,7 @@ def _print_optimization(result: Any) -> None:
     if best.get("altitude_std_m") is not None:
         table.add_row("σ(h_f) (m)", f"{best['altitude_std_m']:.1f}")
         table.add_row("mean |h_f - target| (m)", f"{best['mean_abs_altitude_dev_m']:.1f}")
-    Console().print(table)
+    Console(highlight=False).print(table)
     if result.front is not None:
         _print_front(result)
         if len(result.front) == 1 and not best["feasible"] and not result.extra.get("penalty"):

@@ -131,7 +131,8 @@ class ProgressLines:
 def rich_progress(label: str, *extra: Any, transient: bool = True) -> Any:
     """A rich Progress on stderr: label, bar, done/total, ``extra`` columns, elapsed time."""
     return Progress(TextColumn(label), BarColumn(), MofNCompleteColumn(), *extra,
-                    TimeElapsedColumn(), console=Console(stderr=True), transient=transient)
+                    TimeElapsedColumn(), console=Console(stderr=True, highlight=False),
+                    transient=transient)
 
 
 class ProgressBar:

@@ -40,7 +40,7 @@ def cmd_sensitivity(args: argparse.Namespace) -> None:
             cells.append(f"{data['S1'][name]:.3f}±{data['S1_conf'][name]:.3f} / "
                          f"{data['ST'][name]:.3f}±{data['ST_conf'][name]:.3f}")
         table.add_row(name, *cells)
-    console = Console(width=None if sys.stdout.isatty() else 160)
+    console = Console(width=None if sys.stdout.isatty() else 160, highlight=False)
     console.print(table)
     for output in result.outputs:
         console.print(f"{output}: dominated by {result.dominant(output)}")
