@@ -129,12 +129,31 @@ def test_ctrl_c_while_workers_start_stops_quietly(executor: str) -> None:
     _interrupt_and_check(run, children)
 
 
+def _interpreter_takes_sigint(pid: int, timeout_s: float = 60) -> None:
+    """Until the interpreter catches SIGINT itself (its first act, before site and before
+    any line of the program: SigCgt in /proc). Earlier, Ctrl-C ends a process by the signal
+    whatever it runs; on a loaded machine that moment can be past 50 ms after the start."""
+    mask = 1 << (signal.SIGINT - 1)
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        try:
+            status = Path(f"/proc/{pid}/status").read_text()
+        except OSError:
+            return
+        caught = next(line for line in status.splitlines() if line.startswith("SigCgt:"))
+        if int(caught.split()[1], 16) & mask:
+            return
+        time.sleep(0.0005)
+
+
+@pytest.mark.skipif(not Path("/proc/self/status").exists(), reason="reads /proc (Linux)")
 @pytest.mark.parametrize("delay_s", [0.05, 0.2, 0.5, 1, 2])
 def test_ctrl_c_at_start_up(delay_s: float, tmp_path: Path) -> None:
-    """Ctrl-C while the interpreter starts, the command loads (numpy, numba, ...), the
-    configuration is read or the kernels compile: wherever it lands, one line and 130, and
-    nothing in --out or the working directory."""
+    """Ctrl-C while the interpreter loads its site, the command loads (numpy, numba, ...),
+    the configuration is read or the kernels compile: wherever it lands, one line and 130,
+    and nothing in --out or the working directory."""
     run = Ascent([*LONG_RUN, "--no-progress", "--out", "out"], cwd=tmp_path)
+    _interpreter_takes_sigint(run.pid)  # the interpreter's own first instant is not ours
     time.sleep(delay_s)  # a start time, not a wait: where start-up is by then does not matter
     _interrupt_and_check(run, [])
     assert not any("Traceback" in line for line in run.lines)
