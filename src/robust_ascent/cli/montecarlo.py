@@ -10,7 +10,8 @@ from typing import Any
 from rich.console import Console
 from rich.table import Table
 
-from robust_ascent.cli.common import ProgressBar, check_out, config_and_design, write_out
+from robust_ascent.cli.common import check_out, config_and_design, write_out
+from robust_ascent.cli.progress import ProgressBar
 from robust_ascent.optimize import load_study
 from robust_ascent.report.montecarlo import write_montecarlo_outputs
 from robust_ascent.studies.montecarlo import drawn_histories, run_montecarlo
@@ -63,7 +64,7 @@ def _print_montecarlo(summary: dict[str, Any]) -> None:
             continue
         table.add_row(label, *("—" if stats[c] is None else format(stats[c] * scale, fmt)
                                for c in columns))
-    console = Console(width=None if sys.stdout.isatty() else 110)
+    console = Console(width=None if sys.stdout.isatty() else 110, highlight=False)
     console.print(table)
     low, high = summary["altitude_m"]["std_ci95"]
     rate = summary["samples"] / summary["wall_time_s"] if summary["wall_time_s"] else 0.0
