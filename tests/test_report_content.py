@@ -26,8 +26,9 @@ from robust_ascent import __version__, simulate
 from robust_ascent.cli import main
 from robust_ascent.config import Config, load_config
 from robust_ascent.optimize import Study
+from robust_ascent.report.dispersion import dispersion_figures
 from robust_ascent.report.document import markdown, markdown_html
-from robust_ascent.report.montecarlo import dispersion_figures, write_montecarlo_outputs
+from robust_ascent.report.montecarlo import write_montecarlo_outputs
 from robust_ascent.report.output import output_folder
 from robust_ascent.report.paper_figures import (
     FIGURES,
@@ -136,8 +137,9 @@ def _captions(report: QuickReport) -> dict[str, str]:
 
 
 def _legend_texts(fig: Any) -> list[str]:
-    return [t.get_text() for ax in fig.axes if ax.get_legend() is not None
-            for t in ax.get_legend().get_texts()]
+    """The texts of every legend of ``fig``: its axes' and its own (below the axes)."""
+    legends = [ax.get_legend() for ax in fig.axes if ax.get_legend() is not None]
+    return [t.get_text() for legend in [*legends, *fig.legends] for t in legend.get_texts()]
 
 
 # 1. the summary, and the coinciding optima said where a reader looks

@@ -3,7 +3,7 @@ report.html (self-contained, the figures embedded).
 
 A section is (kind, content): "h1", "h2" and "p" take a line of Markdown, "ul" a list of
 items, "table_md" a Markdown table, "claims" the verdicts (studies.verdicts) and "figures"
-(file name, caption) pairs. The Markdown is built once; report.html is that Markdown
+(file name, caption) pairs, a file name None for a figure not drawn (its caption says why). The Markdown is built once; report.html is that Markdown
 rendered by markdown-it-py (CommonMark with tables), its figures embedded as data URIs.
 """
 
@@ -21,7 +21,7 @@ from markdown_it.rules_core import StateCore
 from markdown_it.token import Token
 from markdown_it.utils import OptionsDict
 
-from robust_ascent.report.paper_figures import figure_captions
+from robust_ascent.report.paper_figures import figure_entries
 from robust_ascent.report.paper_tables import (
     PAPER_DESIGN_TABLE,
     guided_markdown,
@@ -115,8 +115,7 @@ def report_sections(rep: Reproduction, destination: str | Path | None = None,
         ("h2", "The paper's claims against this run"),
         ("claims", rep.all_claims),
         ("h2", "Figures"),
-        ("figures", [(name, caption) for name, caption in figure_captions(rep).items()
-                     if rep.guided is not None or not name.startswith(("fig16", "fig17"))]),
+        ("figures", figure_entries(rep)),
         ("h2", "Model choices and why results differ"),
         ("ul", model_choices(rep)),
     ]
@@ -154,8 +153,9 @@ def markdown(sections: list[tuple[str, Any]]) -> str:
                 out.append(f"- **{c['claim']}** Measured: {c['measured']} This claim "
                            f"**{verdict}**. {c['why']}".rstrip())
             out.append("")
-        elif kind == "figures":
-            out.append("\n".join(f"![{_plain(caption)}]({name})\n\n*{caption}*\n"
+        elif kind == "figures":  # a figure not drawn (name None) is its note alone
+            out.append("\n".join(f"*{caption}*\n" if name is None else
+                                 f"![{_plain(caption)}]({name})\n\n*{caption}*\n"
                                  for name, caption in content))
     return "\n".join(out)
 
@@ -164,14 +164,21 @@ STYLE = (
     "body{font-family:sans-serif;max-width:60em;margin:2em auto;padding:0 1em;"
     "line-height:1.4}"
     ".table-scroll{overflow-x:auto;max-width:100%;margin:1em 0}"
-    "table{border-collapse:collapse}td,th{border:1px solid #ccc;padding:.2em .5em;"
-    "text-align:right;white-space:nowrap}"
+    "table{border-collapse:collapse;font-size:.85em}"
+    "td,th{border:1px solid #ccc;padding:.2em .4em;text-align:right;white-space:nowrap}"
+    "thead th{white-space:normal;vertical-align:bottom;text-align:center}"
     "th:first-child,td:first-child{text-align:left;white-space:normal;min-width:8em}"
     "code{background:#f3f3f3;padding:0 .2em;overflow-wrap:anywhere}"
     "img{max-width:100%;height:auto}figure{margin:1.5em 0}"
     "figcaption{font-size:.9em;color:#333}tbody th{font-weight:normal}"
+    "@media print{body{max-width:none;margin:0;padding:0;font-size:10pt}"
+    ".table-scroll{overflow:visible}table{font-size:8pt;break-inside:avoid}"
+    "td,th{white-space:normal}figure{break-inside:avoid}img{max-width:100%}"
+    "h2{break-after:avoid}}"
 )
-"""The page's style sheet: tables scroll sideways in their box, labels left, numbers right."""
+"""The page's style sheet: labels left, numbers right, head cells wrap so that the tables
+fit the page's 60em (a table wider than a narrow screen scrolls sideways in its box); images
+scale to the page; printed, nothing scrolls and tables and figures are not split."""
 
 _FIGURE = ("paragraph_open", "inline", "paragraph_close", "paragraph_open", "inline",
            "paragraph_close")

@@ -14,16 +14,20 @@ from typing import Any
 
 import numpy as np
 
-from robust_ascent.report.montecarlo import write_dispersion_figures
+from robust_ascent.report.dispersion import (
+    LEGEND_SIZE,
+    counts_text,
+    outcomes_for,
+    write_dispersion_figures,
+)
+from robust_ascent.report.guided_figures import guided_figure, sensitivity_figure
 from robust_ascent.report.pyplot import pyplot
 from robust_ascent.report.trajectory import FRAME_WORDS, in_target_frame
 from robust_ascent.staging import staged_at_t1
-from robust_ascent.studies.phrasing import km_text
+from robust_ascent.studies.phrasing import km_text, tolerance_text, worst_miss_text
 from robust_ascent.studies.results import (
     DESIGNS,
-    GUIDED_DESIGNS,
     PAPER_TABLE_3,
-    GuidedStudy,
     Reproduction,
 )
 
@@ -49,12 +53,45 @@ FIGURES = {
     "fig14_pitch.png": "Figure 14: pitch angle of the three designs",
     "fig15_flight_path_angle.png": "Figure 15: flight-path angle of the three designs",
     "fig16_guided_reliability.png":
-        "Beyond the paper: closed-loop designs, nominal final mass and P(success)",
+        "Figure 16 (beyond the paper): closed-loop designs, nominal final mass (from 0 t, "
+        "values on the bars) and P(success) with its 95 % interval; dashed red: the "
+        "probability the reserve and the payload capability are read at",
     "fig17_sensitivity.png":
-        "Beyond the paper: Sobol total indices, basic design and closed-loop reliability optimum",
+        "Figure 17 (beyond the paper): Sobol total indices (values on the bars), basic design "
+        "and closed-loop reliability optimum",
 }
 """Every figure of the report, in its order, with its short caption (``figure_captions`` adds
 what this run shows)."""
+
+
+REPEATED = {"fig08_altitude_dispersion_robust.png": "fig06_altitude_dispersion_deterministic.png",
+            "fig09_speed_dispersion_robust.png": "fig07_speed_dispersion_deterministic.png",
+            "histogram_altitude_robust.png": "histogram_altitude_deterministic.png",
+            "histogram_speed_robust.png": "histogram_speed_deterministic.png"}
+"""The robust optimum's figures and the deterministic ones they repeat where the optima
+coincide (the same design under the same samples draws the same figure)."""
+
+
+def written_figures(rep: Reproduction) -> list[str]:
+    """The figures (FIGURES) this run writes: Figures 16-17 where the closed-loop extension
+    was run, the robust optimum's where it is not the deterministic one."""
+    return [name for name in FIGURES
+            if (rep.guided is not None or not name.startswith(("fig16", "fig17")))
+            and not (rep.optima_coincide and name in REPEATED)]
+
+
+def figure_entries(rep: Reproduction) -> list[tuple[str | None, str]]:
+    """The report's figures in order, (file, caption); a figure not drawn because it would
+    repeat another is (None, a note saying which)."""
+    captions = figure_captions(rep)
+    written = set(written_figures(rep))
+    entries: list[tuple[str | None, str]] = []
+    for name in FIGURES:
+        if name in written:
+            entries.append((name, captions[name]))
+        elif rep.optima_coincide and name in REPEATED:
+            entries.append((None, captions[name]))
+    return entries
 
 
 def dispersion_title(name: str, same: bool) -> str:
@@ -88,12 +125,12 @@ def _design_lines(rep: Reproduction) -> list[tuple[str, Any, dict[str, Any]]]:
 
 
 TRAJECTORY_FIGURES = (
-    ("fig11_altitude.png", "altitude_m", "altitude h [km]", 1e-3, "Altitude"),
-    ("fig12_speed.png", "speed_mps", "{word} speed V [m/s]", 1.0, "{Word} speed"),
-    ("fig13_mass.png", "mass_kg", "mass m [t]", 1e-3, "Mass"),
-    ("fig14_pitch.png", "pitch_deg", "pitch angle θ [deg]", 1.0, "Pitch angle"),
+    ("fig11_altitude.png", "altitude_m", "altitude h [km]", 1e-3, "Figure 11: altitude"),
+    ("fig12_speed.png", "speed_mps", "{word} speed V [m/s]", 1.0, "Figure 12: {word} speed"),
+    ("fig13_mass.png", "mass_kg", "mass m [t]", 1e-3, "Figure 13: mass"),
+    ("fig14_pitch.png", "pitch_deg", "pitch angle θ [deg]", 1.0, "Figure 14: pitch angle"),
     ("fig15_flight_path_angle.png", "flight_path_angle_deg",
-     "{word} flight-path angle γ [deg]", 1.0, "{Word} flight-path angle"),
+     "{word} flight-path angle γ [deg]", 1.0, "Figure 15: {word} flight-path angle"),
 )
 
 
@@ -117,7 +154,7 @@ def trajectory_figures(rep: Reproduction) -> dict[str, Any]:
         tables.append((label, table, style))
     figures = {}
     for filename, key, ylabel, scale, title in TRAJECTORY_FIGURES:
-        fig, ax = plt.subplots(figsize=(7, 4.8))
+        fig, ax = plt.subplots(figsize=(7, 5.6), layout="constrained")
         for label, table, style in tables:
             ax.plot(table["time_s"], table[key] * scale, label=label, **style)
         if key in goals:
@@ -129,18 +166,20 @@ def trajectory_figures(rep: Reproduction) -> dict[str, Any]:
                            label=f"{name} burnout, {burnout:.1f} s (jettisoned at t1)")
         ax.set_xlabel("time since lift-off [s]")
         ax.set_ylabel(ylabel.format(word=word))
-        ax.set_title(title.format(Word=word.capitalize()) + " of the designs against time"
-                     + (f" ({word} frame, the target's)" if "{" in ylabel else ""), fontsize=10)
+        ax.set_title(title.format(word=word) + " of the designs against time"
+                     + (f"\n({word} frame, the target's)" if "{" in ylabel else ""),
+                     fontsize=10)
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=7)
-        fig.tight_layout()
+        fig.legend(fontsize=LEGEND_SIZE, loc="outside lower center", ncol=2)
         figures[filename] = fig
     return figures
 
 
 def mass_figure(rep: Reproduction) -> Any:
     """Figure 10: final masses from zero, values on the bars; this run's designs, the paper's
-    designs flown on this model and Table 3's values; designs that miss the target hatched."""
+    designs flown on this model and Table 3's values. A design that misses the target is
+    drawn pale and hatched, its worst miss written in its bar: its mass is not mass in orbit.
+    The legend sits below the axes, clear of the bars."""
     plt = pyplot()
     from matplotlib.patches import Patch  # deferred: as pyplot is
 
@@ -148,48 +187,54 @@ def mass_figure(rep: Reproduction) -> Any:
     rows, paper_rows = rep.table3, rep.paper_table
     by = {r["design"]: r for r in rows}
     flown = {r["design"]: r for r in paper_rows}
-    fig, ax = plt.subplots(figsize=(8, 4.8))
+    fig, ax = plt.subplots(figsize=(8, 5.6), layout="constrained")
     positions = np.arange(len(DESIGNS))
     width = 0.27
     series = [
-        ("this run's designs", [by[d]["final_mass_t"] for d in DESIGNS],
-         [by[d]["feasible"] for d in DESIGNS], "C0"),
-        ("the paper's designs, flown on this model",
-         [flown[d]["final_mass_t"] for d in DESIGNS], [flown[d]["feasible"] for d in DESIGNS],
-         "C1"),
-        ("the paper's Table 3 values", [PAPER_TABLE_3[d]["final_mass_t"] for d in DESIGNS],
-         [True] * len(DESIGNS), "0.6"),
+        ("this run's designs", [by[d] for d in DESIGNS], "C0"),
+        ("the paper's designs, flown on this model", [flown[d] for d in DESIGNS], "C1"),
+        ("the paper's Table 3 values", None, "0.6"),
     ]
     top = 0.0
-    for k, (label, values, feasible, color) in enumerate(series):
+    for k, (label, flights, color) in enumerate(series):
+        values = ([PAPER_TABLE_3[d]["final_mass_t"] for d in DESIGNS] if flights is None
+                  else [r["final_mass_t"] for r in flights])
         heights = [np.nan if v is None else v for v in values]
         bars = ax.bar(positions + (k - 1) * width, heights, width, label=label, color=color,
-                      hatch=None, edgecolor="white")
-        for bar, ok in zip(bars, feasible, strict=True):
-            if not ok and k < 2:
-                bar.set_hatch("//")
-                bar.set_edgecolor("k")
+                      edgecolor="white")
+        for bar, row in zip(bars, flights if flights is not None else [None] * len(bars),
+                            strict=True):
+            if row is None:  # Table 3's printed values: nothing flown
+                continue
+            miss = worst_miss_text(row, rep)
+            if miss is None or row["final_mass_t"] is None:
+                continue
+            bar.set_alpha(0.45)
+            bar.set_hatch("//")
+            bar.set_edgecolor("k")
+            ax.text(bar.get_x() + bar.get_width() / 2, bar.get_height() / 2, miss,
+                    rotation=90, ha="center", va="center", fontsize=8,
+                    bbox={"facecolor": "white", "edgecolor": "none", "alpha": 0.85, "pad": 1})
         ax.bar_label(bars, labels=["" if v is None else f"{v:.1f}" for v in values],
-                     fontsize=7, padding=2)
+                     fontsize=9, padding=2)
         top = max([top, *(v for v in values if v is not None)])
     names = ["basic", "deterministic", "robust\n(= deterministic)" if same else "robust"]
     ax.set_xticks(positions, names)
     ax.set_ylabel("final mass [t]")
-    ax.set_ylim(0, top * 1.18)
+    ax.set_ylim(0, top * 1.12)
     handles, _ = ax.get_legend_handles_labels()
     handles.append(Patch(facecolor="white", edgecolor="k", hatch="//",
-                         label="hatched: misses the target (not feasible)"))
-    ax.legend(handles=handles, fontsize=7, loc="lower right")
+                         label="pale, hatched: misses the target (its mass is not mass in orbit)"))
+    fig.legend(handles=handles, fontsize=9, loc="outside lower center", ncol=2)
     feasible_any = any(r["feasible"] for r in rows) or any(r["feasible"] for r in paper_rows)
-    ax.set_title("Final masses at the end of flight"
-                 + ("" if feasible_any else " (no design reaches the target)"), fontsize=10)
+    ax.set_title("Figure 10: final masses at the end of flight"
+                 + ("" if feasible_any else "\n(no design reaches the target)"), fontsize=11)
     ax.grid(axis="y", alpha=0.3)
-    fig.tight_layout()
     return fig
 
 
 def write_figures(rep: Reproduction, folder: Path) -> None:
-    """Every figure of the report (FIGURES) as PNG files into ``folder``."""
+    """The figures of the report (``written_figures``) as PNG files into ``folder``."""
     plt = pyplot()
 
     if rep.guided is not None:
@@ -198,17 +243,24 @@ def write_figures(rep: Reproduction, folder: Path) -> None:
             fig.savefig(folder / filename, dpi=120)
             plt.close(fig)
     same = rep.optima_coincide
+    wanted = set(written_figures(rep))
     for name, first in (("basic", None), ("deterministic", 6), ("robust", 8)):
-        names: dict[str, str | None] = {
+        files: dict[str, str | None] = {
             "altitude": None if first is None
             else f"fig{first:02d}_altitude_dispersion_{name}.png",
             "speed": None if first is None else f"fig{first + 1:02d}_speed_dispersion_{name}.png",
             "altitude_histogram": f"histogram_altitude_{name}.png",
             "speed_histogram": f"histogram_speed_{name}.png",
         }
+        names = {kind: file if file in wanted else None for kind, file in files.items()}
+        names.update({"propellant_histogram": None, "shortfall_histogram": None})
+        if not any(names.values()):
+            continue
+        numbers = {} if first is None else {"altitude": f"Figure {first}",
+                                            "speed": f"Figure {first + 1}"}
         write_dispersion_figures(rep.montecarlo[name], rep.config, folder,
                                  rep.drawn.get(name), names=names,
-                                 title=dispersion_title(name, same))
+                                 title=dispersion_title(name, same), numbers=numbers)
 
     fig = mass_figure(rep)
     fig.savefig(folder / "fig10_final_masses.png", dpi=120)
@@ -234,14 +286,18 @@ def figure_captions(rep: Reproduction) -> dict[str, str]:
     captions = dict(FIGURES)
 
     def dispersion(number: int, name: str, quantity: str, goal: str) -> str:
-        drawn = len(rep.drawn[name].samples)
-        text = (f"Figure {number}: {quantity} of {drawn} of the {mc.samples} dispersed "
-                f"trajectories (grey) of the {dispersion_title(name, same)}, its nominal "
-                f"trajectory (red) and the target, {goal} (dashed black line).")
         if name == "robust" and same:
-            text += (f" The robust optimum is the deterministic one, so this figure repeats "
-                     f"Figure {number - 2}.")
-        return text
+            return (f"Figure {number}: same as Figure {number - 2}: the robust optimum is the "
+                    "deterministic one (both optimisations ended on the same design, flown "
+                    "under the same samples), so this figure, which would repeat Figure "
+                    f"{number - 2}, is not drawn.")
+        drawn = len(rep.drawn[name].samples)
+        kind = outcomes_for(rep.montecarlo[name], config)
+        return (f"Figure {number}: {quantity} of {drawn} of the {mc.samples} dispersed "
+                f"trajectories of the {dispersion_title(name, same)}, coloured by how they "
+                f"ended (drawn: {counts_text(kind[:drawn])}; all samples: "
+                f"{counts_text(kind)}; reached = within {tolerance_text(rep)}), its nominal "
+                f"trajectory (red) and the target, {goal} (dashed black line).")
 
     captions["fig06_altitude_dispersion_deterministic.png"] = dispersion(
         6, "deterministic", "altitude", km)
@@ -252,18 +308,28 @@ def figure_captions(rep: Reproduction) -> dict[str, str]:
         9, "robust", f"{word} speed (the target's frame)", speed)
     for name in DESIGNS:
         design = dispersion_title(name, same)
-        ok = mc.samples - rep.montecarlo[name].summary["failed"]
-        captions[f"histogram_altitude_{name}.png"] = (
-            f"Final altitude of the {ok} samples of the {design} that end ok; dashed: the "
-            f"target, {km}; red: the mean.")
-        captions[f"histogram_speed_{name}.png"] = (
-            f"Final {word} speed (the target's frame) of the {ok} samples of the {design} that "
-            f"end ok; dashed: the target, {speed}; red: the mean.")
+        kind = outcomes_for(rep.montecarlo[name], config)
+        ok = int(np.count_nonzero((kind == "reached") | (kind == "missed")))
+        stacked = (f"stacked by outcome ({counts_text(kind)})" if ok == mc.samples else
+                   f"stacked by outcome; the {mc.samples - ok} that did not end ok are not "
+                   f"shown ({counts_text(kind)})")
+        for stem, quantity, goal in (("altitude", "altitude", km),
+                                     ("speed", f"{word} speed (the target's frame)", speed)):
+            file = f"histogram_{stem}_{name}.png"
+            if name == "robust" and same:
+                captions[file] = (f"Final {quantity} of the robust optimum: same as the "
+                                  "deterministic optimum's histogram (the same design under "
+                                  "the same samples), not drawn again.")
+            else:
+                captions[file] = (f"Final {quantity} of the {ok} samples of the {design} that "
+                                  f"end ok, {stacked}; dashed: the target, {goal}; red: the "
+                                  "mean.")
     feasible = [r["design"] for r in rows if r["feasible"]]
     captions["fig10_final_masses.png"] = (
         "Figure 10: final masses (from 0 t, values on the bars) of this run's designs, of the "
-        "paper's Table 3 designs flown on this model, and as Table 3 prints them. Hatched bars "
-        "miss the target beyond the tolerances: "
+        "paper's Table 3 designs flown on this model, and as Table 3 prints them. Pale, hatched "
+        "bars miss the target beyond the tolerances, their worst miss written in the bar "
+        "(their mass is not mass in orbit): "
         + ("none of this run's designs is feasible, so more mass here is not more mass in "
            "orbit." if not feasible else f"feasible: {', '.join(feasible)}.")
         + (" The deterministic and robust optima are the same design." if same else ""))
@@ -299,56 +365,3 @@ def figure_captions(rep: Reproduction) -> dict[str, str]:
         f"Figure 15: {word} flight-path angle (the target's frame) against time; dashed black: "
         f"the target, γ = {target.flight_path_angle_deg:g} deg. " + lines)
     return captions
-
-
-
-def guided_figure(guided: GuidedStudy) -> Any:
-    """fig16: nominal final mass and P(success) with its 95 % interval of each closed-loop
-    design."""
-    plt = pyplot()
-
-    rows = guided.table
-    fig, (left, right) = plt.subplots(1, 2, figsize=(9, 4))
-    x = np.arange(len(GUIDED_DESIGNS))
-    left.bar(x, [r["final_mass_t"] for r in rows], color="C0")
-    left.set_ylim(min(r["final_mass_t"] for r in rows) - 1.0,
-                  max(r["final_mass_t"] for r in rows) + 0.5)
-    left.set_ylabel("nominal final mass [t]")
-    reach = np.array([100.0 * r["success_fraction"] for r in rows])
-    errors = np.array([[100.0 * (r["success_fraction"] - r["success_ci95"][0]),
-                        100.0 * (r["success_ci95"][1] - r["success_fraction"])] for r in rows]).T
-    right.bar(x, reach, yerr=errors, color="C2", capsize=4)
-    right.set_ylabel("P(success) [%], 95 % interval")
-    right.set_ylim(0, 100)
-    for ax in (left, right):
-        ax.set_xticks(x, list(GUIDED_DESIGNS))
-        ax.grid(axis="y", alpha=0.3)
-    fig.suptitle("Closed-loop law: the deterministic, eq. (15) and reliability optima")
-    fig.tight_layout()
-    return fig
-
-
-def sensitivity_figure(guided: GuidedStudy) -> Any:
-    """fig17: Sobol total indices (with their confidence) of h_f of the basic design and of
-    h_f, success and propellant left of the closed-loop reliability optimum."""
-    plt = pyplot()
-
-    outputs = [("basic", "altitude_m", "basic, h_f"),
-               ("reliability", "altitude_m", "guided, h_f"),
-               ("reliability", "success", "guided, success"),
-               ("reliability", "propellant_left_kg", "guided, propellant left")]
-    names = list(guided.sensitivity["basic"].parameters)
-    fig, ax = plt.subplots(figsize=(9, 4))
-    width = 0.8 / len(outputs)
-    for k, (which, output, label) in enumerate(outputs):
-        data = guided.sensitivity[which].outputs[output]
-        ax.bar(np.arange(len(names)) + (k - 1.5) * width, [data["ST"][n] for n in names],
-               width, yerr=[data["ST_conf"][n] for n in names], capsize=2, label=label)
-    ax.set_xticks(np.arange(len(names)), names)
-    ax.set_ylabel("Sobol total index")
-    ax.set_ylim(0, 1.1)
-    ax.grid(axis="y", alpha=0.3)
-    ax.legend(fontsize=8)
-    ax.set_title("Which uncertainty matters: the paper's law against closed-loop guidance")
-    fig.tight_layout()
-    return fig

@@ -17,15 +17,20 @@ from robust_ascent.config.models import Config
 from robust_ascent.report.trajectory import FRAME_WORDS
 from robust_ascent.studies.phrasing import (
     km_text,
+    mass_text,
     misses_text,
-    number_text,
     target_text,
     tolerance_text,
 )
 from robust_ascent.studies.reliability import DEFAULT_PROBABILITY
 from robust_ascent.studies.reproduce import WARMUP_STAGE
 from robust_ascent.studies.results import PAPER_TABLE_3, GuidedStudy, Reproduction
-from robust_ascent.studies.verdicts import gamma_misses_everywhere, spread_reason
+from robust_ascent.studies.verdicts import (
+    gamma_misses_everywhere,
+    model_gap,
+    paper_left_kg,
+    spread_reason,
+)
 
 PAPER_TITLE = ("Robust Optimum Trajectory Design of a Satellite Launch Vehicle in the Presence "
                "of Uncertainties")
@@ -134,14 +139,10 @@ def summary_items(rep: Reproduction) -> list[str]:
         caveat = " (both designs miss the target)" if c["why"].startswith("Caveat") else ""
         items.append(f"The paper's claim \"{c['claim']}\" **{verdict}** here{caveat}. "
                      f"Measured: {c['measured']}")
-    masses = ", ".join(f"{r['design']} {number_text(r['final_mass_t'], '.2f')} t"
-                       for r in paper_rows)
-    printed = ", ".join(f"{r['paper_final_mass_t']:g} t" for r in paper_rows)
     items.append(
-        f"The paper's own Table 3 designs flown on this model end with {masses} (Table 3: "
-        f"{printed}): that gap is the model's. The gap between the paper's designs and this "
-        "run's optima, on the same model and samples, is the optimisers' (the table \"The "
-        "paper's designs flown on this model\").")
+        model_gap(rep) + " Between the paper's designs and this run's optima, on the same "
+        "model and samples, the differences are the optimisers' (the table \"The paper's "
+        "designs flown on this model\").")
     return items
 
 
@@ -199,10 +200,10 @@ def model_choices(rep: Reproduction) -> list[str]:
         f"t0 = {config.mission.vertical_rise_s:g} s and propellant loads of {loads} "
         "(docs/model.md).",
         f"Propellant loads are fixed, so the basic design ends at "
-        f"{by['basic']['final_mass_t']:.2f} t, not Table 3's "
+        f"{mass_text(by['basic'], rep)}, not Table 3's "
         f"{PAPER_TABLE_3['basic']['final_mass_t']:g} t; flown on this model the paper's "
         "deterministic design ends at "
-        f"{number_text(flown['deterministic']['final_mass_t'], '.2f')} t, "
+        f"{mass_text(flown['deterministic'], rep, paper_left_kg(rep, 'deterministic'))}, "
         f"not {PAPER_TABLE_3['deterministic']['final_mass_t']:g} t.",
     ]
     r = config.earth.radius_m + target.altitude_m

@@ -40,3 +40,39 @@ def target_text(config: Config) -> str:
     target = config.target
     return (f"h = {km_text(config)}, V = {target.speed_mps:g} m/s, γ = "
             f"{target.flight_path_angle_deg:g} deg ({target.velocity_frame})")
+
+
+UNBURNT_MENTION_KG = 100.0
+"""Propellant left aboard at the end of flight from which a design's mass text says so: less
+is the residual of a flight that burnt its loads."""
+
+
+def worst_miss_text(row: dict[str, Any], rep: Reproduction) -> str | None:
+    """The miss furthest beyond its tolerance (in tolerances), as 'misses V by -1404 m/s';
+    None for a design that meets the target or was not flown."""
+    if row["feasible"] or row["miss_altitude_m"] is None:
+        return None
+    tol = rep.study.constraints.tolerances
+    h, v, g = row["miss_altitude_m"], row["miss_speed_mps"], row["miss_flight_path_angle_deg"]
+    ratios = [abs(h) / tol.altitude_m, abs(v) / tol.speed_mps,
+              abs(g) / tol.flight_path_angle_deg]
+    texts = [f"h by {h / 1e3:+.2f} km" if abs(h) >= 1e3 else f"h by {h:+.0f} m",
+             f"V by {v:+.0f} m/s" if abs(v) >= 100 else f"V by {v:+.1f} m/s",
+             f"γ by {g:+.2f} deg"]
+    return "misses " + texts[max(range(3), key=lambda k: ratios[k])]
+
+
+def mass_text(row: dict[str, Any], rep: Reproduction, propellant_left_kg: float | None = None
+              ) -> str:
+    """A design's final mass as prose: '157.52 t' where it meets the target; otherwise with
+    its worst miss, and the propellant still aboard where that is more than a residual:
+    '222.67 t (misses V by -1404 m/s; stops at tf = 330 s with 65.0 t of propellant
+    unburnt)'."""
+    text = f"{number_text(row['final_mass_t'], '.2f')} t"
+    miss = worst_miss_text(row, rep)
+    if miss is None:
+        return text
+    if propellant_left_kg is not None and propellant_left_kg > UNBURNT_MENTION_KG:
+        miss += (f"; stops at tf = {row['tf_s']:g} s with {propellant_left_kg / 1e3:.1f} t of "
+                 "propellant unburnt")
+    return f"{text} ({miss})"

@@ -14,7 +14,13 @@ import numpy as np
 
 from robust_ascent.config.models import Config
 from robust_ascent.staging import nominal_last_stop_s
-from robust_ascent.studies.phrasing import km_text, misses_text, number_text, tolerance_text
+from robust_ascent.studies.phrasing import (
+    km_text,
+    mass_text,
+    misses_text,
+    number_text,
+    tolerance_text,
+)
 from robust_ascent.studies.results import PAPER_TABLE_3, Reproduction
 
 SPREAD_CUT_FACTOR = 5.0
@@ -51,8 +57,7 @@ def claims(rep: Reproduction) -> list[dict[str, Any]]:
         + ". " + spread_reason(rep)
     ) if not (det["feasible"] or rob["feasible"]) else spread_reason(rep)
     p_det, p_rob, p_basic = (PAPER_TABLE_3[n] for n in ("deterministic", "robust", "basic"))
-    flown_masses = ", ".join(f"{r['design']} {number_text(r['final_mass_t'], '.2f')} t"
-                             for r in rep.paper_table)
+    flown_masses = paper_masses_text(rep)
     mass_why = ("With fixed propellant loads the final mass is the dry mass still attached "
                 "plus the propellant left at the end of flight. " + paper_mass_reason(rep)
                 + f" Flown on this model the paper's own designs end with {flown_masses}."
@@ -69,6 +74,11 @@ def claims(rep: Reproduction) -> list[dict[str, Any]]:
                 + f" the target (misses h, V, γ: {missing}; tolerances {tolerance_text(rep)}), "
                 "so the extra mass is not extra mass delivered to the target orbit.")
     spread_holds = ratio >= SPREAD_CUT_FACTOR
+
+    def run_mass(row: dict[str, Any]) -> str:
+        left = rep.nominal[row["design"]].propellant_left_kg
+        return mass_text(row, rep, None if left is None else float(left[0]))
+
     return [
         {
             "claim": "The robust design cuts the spread of the final altitude by about an order "
@@ -87,18 +97,59 @@ def claims(rep: Reproduction) -> list[dict[str, Any]]:
             "claim": "The robust design's final mass lies between the basic and the "
                      f"deterministic designs' (Table 3: {p_basic['final_mass_t']:g} < "
                      f"{p_rob['final_mass_t']:g} < {p_det['final_mass_t']:g} t).",
-            "measured": f"basic {basic['final_mass_t']:.2f} t, robust {rob['final_mass_t']:.2f} "
-                        f"t, deterministic {det['final_mass_t']:.2f} t.",
+            "measured": f"basic {run_mass(basic)}, robust {run_mass(rob)}, deterministic "
+                        f"{run_mass(det)}.",
             "holds": bool(basic["final_mass_t"] < rob["final_mass_t"] < det["final_mass_t"]),
             "why": mass_why,
         },
         {
             "claim": "The deterministic optimum carries more mass than the basic pitch program.",
-            "measured": f"{det['final_mass_t']:.2f} t against {basic['final_mass_t']:.2f} t.",
+            "measured": f"{run_mass(det)} against {run_mass(basic)}.",
             "holds": bool(det["final_mass_t"] > basic["final_mass_t"]),
             "why": more_mass_why,
         },
     ]
+
+
+def paper_left_kg(rep: Reproduction, name: str) -> float | None:
+    """Propellant (kg) aboard at the end of the nominal flight of the paper's ``name`` design
+    on this model; None where it was not flown."""
+    result = rep.paper_nominal.get(name)
+    if result is None or result.propellant_left_kg is None:
+        return None
+    return float(result.propellant_left_kg[0])
+
+
+def paper_masses_text(rep: Reproduction) -> str:
+    """The final masses of the paper's designs flown on this model, each that misses the
+    target flagged with its worst miss (phrasing.mass_text)."""
+    return ", ".join(f"{r['design']} {mass_text(r, rep, paper_left_kg(rep, r['design']))}"
+                     for r in rep.paper_table)
+
+
+def model_gap(rep: Reproduction) -> str:
+    """What the gap between Table 3's masses and the paper's designs flown here says, read
+    from the designs that reach the target only: a design that misses it delivers its mass
+    to no orbit, so its mass gap says nothing about the model's mass in orbit."""
+    printed = ", ".join(f"{r['paper_final_mass_t']:g} t" for r in rep.paper_table)
+    text = (f"The paper's own Table 3 designs flown on this model end with "
+            f"{paper_masses_text(rep)} (Table 3: {printed}).")
+    reached = [r for r in rep.paper_table if r["feasible"]]
+    if reached:
+        gaps = ", ".join(f"{r['design']} {r['final_mass_t'] - r['paper_final_mass_t']:+.2f} t"
+                         for r in reached)
+        text += (f" Of those that reach the target, the gap to Table 3 ({gaps}, this model "
+                 "minus Table 3) is the model's: the same design flown on another model.")
+        missed = [r["design"] for r in rep.paper_table if not r["feasible"]]
+        if missed:
+            many = len(missed) > 1
+            text += (f" The {', '.join(missed)} design{'s miss' if many else ' misses'} the "
+                     f"target here, so {'their masses are' if many else 'its mass is'} not "
+                     "compared.")
+    else:
+        text += (" None of them reaches the target on this model, so none of these masses is "
+                 "mass in orbit and no gap to Table 3's masses can be read as the model's.")
+    return text
 
 
 def gamma_misses_everywhere(rep: Reproduction, rows: list[dict[str, Any]]) -> bool:
