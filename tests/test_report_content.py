@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import base64
 import csv
+import dataclasses
 import html
 import json
 import re
@@ -24,22 +25,27 @@ import pytest
 
 from robust_ascent import __version__, simulate
 from robust_ascent.cli import main
-from robust_ascent.config import Config, load_config
+from robust_ascent.config import Config, load_config, with_law
 from robust_ascent.optimize import Study
 from robust_ascent.report.dispersion import dispersion_figures
 from robust_ascent.report.document import markdown, markdown_html
+from robust_ascent.report.guided_figures import guided_figure, required_label, sensitivity_figure
 from robust_ascent.report.montecarlo import write_montecarlo_outputs
 from robust_ascent.report.output import output_folder
 from robust_ascent.report.paper_figures import (
     FIGURES,
+    REPEATED,
     figure_captions,
     mass_figure,
     trajectory_figures,
+    written_figures,
 )
 from robust_ascent.report.prose import PAPER_TITLE
 from robust_ascent.report.reproduce import write_reproduction
 from robust_ascent.report.trajectory import history_table, write_history_csv
 from robust_ascent.studies.montecarlo import drawn_histories, run_montecarlo
+from robust_ascent.studies.phrasing import worst_miss_text
+from robust_ascent.studies.reliability import DEFAULT_PROBABILITY
 from robust_ascent.studies.reproduce import (
     DESIGNS,
     PAPER_TABLE_3,
@@ -48,6 +54,7 @@ from robust_ascent.studies.reproduce import (
     Settings,
     run_reproduction,
 )
+from robust_ascent.studies.verdicts import model_gap
 
 ROOT = Path(__file__).resolve().parents[1]
 COMMITTED = ROOT / "docs" / "results"
@@ -167,8 +174,8 @@ def test_coinciding_optima_are_said_in_summary_caption_figures_and_legends(quick
     assert "The deterministic and robust optima coincide" in _section(md, "Summary")
     assert "optima coincide in this run" in _section(md, "Table 3")
     captions = _captions(quick)
-    assert "repeats Figure 6" in captions["fig08_altitude_dispersion_robust.png"]
-    assert "repeats Figure 7" in captions["fig09_speed_dispersion_robust.png"]
+    assert "same as Figure 6" in captions["fig08_altitude_dispersion_robust.png"]
+    assert "same as Figure 7" in captions["fig09_speed_dispersion_robust.png"]
     for name in ("fig10_final_masses.png", "fig11_altitude.png", "fig15_flight_path_angle.png"):
         assert "same design" in captions[name], name
     for name, fig in trajectory_figures(rep).items():
@@ -383,13 +390,17 @@ def test_final_mass_figure_starts_at_zero_and_labels_its_bars(quick):
 def test_histograms_of_every_design_are_in_the_report(quick):
     md = quick.text("report.md")
     page = quick.text("report.html")
+    same = quick.rep.optima_coincide
     for name in DESIGNS:
         for quantity in ("altitude", "speed"):
             file = f"histogram_{quantity}_{name}.png"
+            assert file in FIGURES
+            if same and name == "robust":  # the deterministic one's, not drawn twice
+                assert not (quick.folder / file).exists()
+                continue
             assert f"]({file})" in md
             assert (quick.folder / file).read_bytes()[:4] == b"\x89PNG"
-            assert file in FIGURES
-    assert page.count("<img ") == len(FIGURES)
+    assert page.count("<img ") == len(written_figures(quick.rep))
 
 
 # 7. what was run, the citation, the repeat command, --quick, wall times
@@ -528,3 +539,176 @@ def test_no_citation_of_files_outside_the_repository():
     offenders = [f"{path.relative_to(ROOT)}: {word}" for path in files
                  for word in missing if word in path.read_text(errors="replace")]
     assert offenders == []
+
+
+# issue 16, item 2: a design that misses the target is never a plain mass result
+
+
+def test_a_missed_design_mass_is_flagged_in_the_summary_and_figure_10(quick):
+    rep = quick.rep
+    summary = _section(quick.text("report.md"), "Summary")
+    missed = [r for r in rep.paper_table if not r["feasible"]]
+    assert missed, "the paper's designs miss γ on this model"
+    for row in missed:
+        flag = worst_miss_text(row, rep)
+        assert flag is not None and f"{row['design']} {row['final_mass_t']:.2f} t ({flag}" in \
+            summary, row["design"]
+    robust = next(r for r in rep.paper_table if r["design"] == "robust")
+    assert worst_miss_text(robust, rep).startswith("misses V by -14")  # 1404 m/s short
+    assert "propellant unburnt" in summary
+    if not any(r["feasible"] for r in rep.paper_table):
+        assert "gap is the model's" not in summary and "is the model's" not in summary
+        assert "None of them reaches the target" in summary
+    fig = mass_figure(rep)
+    ax = fig.axes[0]
+    texts = [t.get_text() for t in ax.texts]
+    for row in [*rep.table3, *rep.paper_table]:
+        if not row["feasible"]:
+            assert worst_miss_text(row, rep) in texts
+    hatched = [p for p in ax.patches if p.get_hatch()]
+    assert len(hatched) == sum(not r["feasible"] for r in [*rep.table3, *rep.paper_table])
+
+
+def test_the_model_gap_is_read_from_designs_that_reach_the_target_only(quick):
+    """With one paper design made to reach the target, the gap is claimed for it alone."""
+    rep = quick.rep
+    reached = [{**r, "feasible": r["design"] == "basic"} for r in rep.paper_table]
+    text = model_gap(dataclasses.replace(rep, paper_table=reached))
+    basic = reached[0]
+    gap = basic["final_mass_t"] - basic["paper_final_mass_t"]
+    assert f"(basic {gap:+.2f} t, this model minus Table 3) is the model's" in text
+    assert "deterministic, robust designs miss the target here" in text
+    assert f"basic {basic['final_mass_t']:.2f} t," in text  # reached: no flag
+
+
+# issue 16, item 3: closed-loop dispersion figures tell the outcomes apart
+
+
+@pytest.fixture(scope="module")
+def closed_loop(quick):
+    rep = quick.rep
+    assert rep.guided is not None
+    config = with_law(rep.config, "closed-loop")
+    mc = rep.guided.montecarlo["deterministic"]
+    return mc, config, drawn_histories(mc, config)
+
+
+def test_closed_loop_dispersion_figures_separate_reached_and_depleted(closed_loop):
+    mc, config, drawn = closed_loop
+    status = mc.result.status_counts()
+    assert status.get("depleted", 0) > 0 and status.get("ok", 0) > 0
+    figs = dispersion_figures(mc, config, drawn, title="deterministic optimum")
+    legend = _legend_texts(figs["altitude"])
+    reached = mc.summary["success"]["count"]
+    assert any(t.startswith("reached the target") and f"({reached} of {mc.samples}" in t
+               for t in legend), legend
+    assert any(t.startswith("ran out of propellant") and
+               f"({status['depleted']} of {mc.samples}" in t for t in legend), legend
+    colours = {tuple(li.get_color()) if not isinstance(li.get_color(), str) else li.get_color()
+               for li in figs["altitude"].axes[0].get_lines()[:len(drawn.samples)]}
+    assert len(colours) >= 2  # not one grey for all
+    for fig in figs.values():
+        assert "closed-loop law" in fig.axes[0].get_title()
+    assert {"propellant_histogram", "shortfall_histogram"} <= set(figs)
+
+
+def test_a_pinned_final_speed_is_shown_as_its_miss_without_offset(closed_loop):
+    mc, config, drawn = closed_loop
+    fig = dispersion_figures(mc, config, drawn, kinds=["speed_histogram"])["speed_histogram"]
+    ax = fig.axes[0]
+    fig.canvas.draw()
+    assert "pinned by guidance" in ax.get_title()
+    assert "achieved − target" in ax.get_xlabel()
+    assert ax.xaxis.get_offset_text().get_text() == ""
+    labels = [t.get_text() for t in ax.get_xticklabels()]
+    assert all("e" not in t and len(t) <= 6 for t in labels), labels
+
+
+def test_an_open_loop_final_altitude_is_not_called_pinned(quick):
+    rep = quick.rep
+    fig = dispersion_figures(rep.montecarlo["basic"], rep.config, None,
+                             kinds=["altitude_histogram"])["altitude_histogram"]
+    assert "pinned" not in fig.axes[0].get_title()
+    assert fig.axes[0].get_xlabel() == "final altitude [km]"
+
+
+# issue 16, item 4: Figure 16 from 0 with values and the required probability; 17 with values
+
+
+def test_figure_16_starts_at_zero_prints_values_and_draws_the_required_probability(quick):
+    guided = quick.rep.guided
+    fig = guided_figure(guided)
+    left, right = fig.axes[:2]
+    assert left.get_ylim()[0] == 0.0
+    texts = {t.get_text() for t in left.texts}
+    assert all(f"{r['final_mass_t']:.2f} t" in texts for r in guided.table)
+    right_texts = " ".join(t.get_text() for t in right.texts)
+    assert all(f"{100 * r['success_fraction']:.1f} %" in right_texts for r in guided.table)
+    line = _target_line(right, required_label())
+    assert np.allclose(line.get_ydata(), 100 * DEFAULT_PROBABILITY)
+    assert required_label() in _legend_texts(fig)
+    fig17 = sensitivity_figure(guided)
+    names = list(guided.sensitivity["basic"].parameters)
+    assert len([t for t in fig17.axes[0].texts if t.get_text()]) == 4 * len(names)
+
+
+# issue 16, item 5: repeated figures, titles, legends
+
+
+def test_repeated_figures_are_not_written_when_the_optima_coincide(quick):
+    rep = quick.rep
+    assert rep.optima_coincide
+    md = quick.text("report.md")
+    for name in REPEATED:
+        assert not (quick.folder / name).exists(), name
+        assert f"]({name})" not in md
+    assert "*Figure 8: same as Figure 6" in md and "*Figure 9: same as Figure 7" in md
+    apart = dataclasses.replace(rep, designs={**rep.designs, "robust": tuple(
+        v + 1.0 for v in rep.designs["robust"])})
+    assert not apart.optima_coincide
+    assert set(REPEATED) <= set(written_figures(apart))
+
+
+LEGIBLE_PX = 8.0
+"""Smallest legend text (px) when a figure is scaled to a 600 px page."""
+PAGE_600_CSS_PX = 568
+"""The figure's width on a 600 px page: less the body's 1em padding each side (measured by
+test_report_browser.py's test_tables_and_figures_are_legible_at_600_px)."""
+
+
+def _report_figures(rep: Reproduction) -> dict[str, Any]:
+    figures = {**trajectory_figures(rep), "fig10_final_masses.png": mass_figure(rep),
+               "fig16": guided_figure(rep.guided), "fig17": sensitivity_figure(rep.guided)}
+    for name, fig in dispersion_figures(rep.montecarlo["deterministic"], rep.config,
+                                        rep.drawn["deterministic"], "deterministic optimum",
+                                        numbers={"altitude": "Figure 6"}).items():
+        figures[name] = fig
+    return figures
+
+
+def test_titles_fit_and_legends_are_legible_at_600_px(quick):
+    for name, fig in _report_figures(quick.rep).items():
+        fig.canvas.draw()
+        renderer = fig.canvas.get_renderer()
+        box = fig.bbox
+        titles = [ax.title for ax in fig.axes if ax.get_title()]
+        titles += [fig._suptitle] if fig._suptitle is not None else []
+        for title in titles:
+            extent = title.get_window_extent(renderer)
+            assert extent.x0 >= box.x0 - 1 and extent.x1 <= box.x1 + 1, (name, title)
+            assert extent.y1 <= box.y1 + 1, (name, title)
+        legends = [ax.get_legend() for ax in fig.axes if ax.get_legend()] + fig.legends
+        width_in = fig.get_figwidth()
+        for legend in legends:
+            for text in legend.get_texts():
+                px = text.get_fontsize() * PAGE_600_CSS_PX / (72 * width_in)
+                assert px >= LEGIBLE_PX, (name, text.get_text(), px)
+
+
+def test_figure_10_legend_covers_no_bar(quick):
+    fig = mass_figure(quick.rep)
+    fig.canvas.draw()
+    renderer = fig.canvas.get_renderer()
+    legend = fig.legends[0].get_window_extent(renderer)
+    for bar in fig.axes[0].patches:
+        assert not legend.overlaps(bar.get_window_extent(renderer))

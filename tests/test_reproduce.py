@@ -14,7 +14,15 @@ import matplotlib.image
 import pytest
 
 from robust_ascent.cli import main
-from robust_ascent.report.paper_figures import FIGURES
+from robust_ascent.report.paper_figures import FIGURES, REPEATED
+
+
+def _expected_figures(folder):
+    """FIGURES less those that repeat others where the optima coincide (read off table3)."""
+    rows = {r["design"]: r for r in json.loads((folder / "table3.json").read_text())}
+    same = all(rows["deterministic"][k] == rows["robust"][k] for k in ("t1_s", "tf_s",
+                                                                        "theta1_deg"))
+    return [name for name in FIGURES if not (same and name in REPEATED)]
 
 
 @pytest.fixture(scope="module")
@@ -49,14 +57,16 @@ def test_every_artifact_exists_and_parses(quick_run):
     assert run["reproduce"]["quick"] is True and "config" in run and "study" in run
     report = (quick_run / "report.md").read_text()
     assert "Table 3" in report and "claims" in report
-    for name in FIGURES:
+    for name in _expected_figures(quick_run):
         assert (quick_run / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    for name in set(FIGURES) - set(_expected_figures(quick_run)):
+        assert not (quick_run / name).exists(), name  # a repeat is not drawn
 
 
 def test_report_html_images_decode(quick_run):
     page = (quick_run / "report.html").read_text()
     images = re.findall(r'src="data:image/png;base64,([A-Za-z0-9+/=]+)"', page)
-    assert len(images) == len(FIGURES)
+    assert len(images) == len(_expected_figures(quick_run))
     for data in images:
         pixels = matplotlib.image.imread(io.BytesIO(base64.b64decode(data)), format="png")
         assert pixels.shape[0] > 100 and pixels.shape[1] > 100

@@ -123,10 +123,10 @@ def dispersion_figures(mc: MonteCarloResult, config: Config, drawn: DrawnHistori
         for which in timed:
             figures[which] = _against_time(mc, config, drawn, which, kind, label,
                                            numbers.get(which, ""))
-    for which in ("altitude_histogram", "speed_histogram"):
-        if which in kinds:
-            figures[which] = _final_histogram(mc, config, which, kind, label,
-                                              numbers.get(which, ""))
+    for histogram in ("altitude_histogram", "speed_histogram"):
+        if histogram in kinds:
+            figures[histogram] = _final_histogram(mc, config, histogram, kind, label,
+                                                  numbers.get(histogram, ""))
     left = mc.propellant_left_kg
     if "propellant_histogram" in kinds and left is not None and (
             np.any(kind == "depleted") or np.nanmax(left, initial=0.0) > UNBURNT_RELEVANT_KG):

@@ -3,7 +3,8 @@ report.html (self-contained, the figures embedded).
 
 A section is (kind, content): "h1", "h2" and "p" take a line of Markdown, "ul" a list of
 items, "table_md" a Markdown table, "claims" the verdicts (studies.verdicts) and "figures"
-(file name, caption) pairs, a file name None for a figure not drawn (its caption says why). The Markdown is built once; report.html is that Markdown
+(file name, caption) pairs, a file name None for a figure not drawn (its caption says
+why). The Markdown is built once; report.html is that Markdown
 rendered by markdown-it-py (CommonMark with tables), its figures embedded as data URIs.
 """
 

@@ -29,7 +29,7 @@ def guided_figure(guided: GuidedStudy) -> Any:
     plt = pyplot()
 
     rows = guided.table
-    fig, (left, right) = plt.subplots(1, 2, figsize=(10, 5), layout="constrained")
+    fig, (left, right) = plt.subplots(1, 2, figsize=(8.5, 5.2), layout="constrained")
     x = np.arange(len(GUIDED_DESIGNS))
     masses = [r["final_mass_t"] for r in rows]
     bars = left.bar(x, masses, color="C0")
@@ -50,7 +50,6 @@ def guided_figure(guided: GuidedStudy) -> Any:
     right.set_ylabel("P(success) [%], bar: 95 % interval")
     right.set_ylim(0, 112)
     right.set_title(f"P(success) over {rows[0]['samples']} samples", fontsize=10)
-    right.legend(fontsize=9, loc="upper center")
     names = [f"{r['design']}\nt1 = {r['t1_s']:.2f} s\nθ1 = {r['theta1_deg']:.2f} deg"
              for r in rows]
     for ax in (left, right):
@@ -58,6 +57,7 @@ def guided_figure(guided: GuidedStudy) -> Any:
         ax.grid(axis="y", alpha=0.3)
     fig.suptitle("Figure 16: closed-loop law, the deterministic, eq. (15) robust and "
                  "reliability optima", fontsize=11)
+    fig.legend(fontsize=9, loc="outside lower center")
     return fig
 
 
@@ -76,7 +76,7 @@ def sensitivity_figure(guided: GuidedStudy) -> Any:
     plt = pyplot()
 
     names = list(guided.sensitivity["basic"].parameters)
-    fig, ax = plt.subplots(figsize=(10, 5.6), layout="constrained")
+    fig, ax = plt.subplots(figsize=(8.5, 5.6), layout="constrained")
     width = 0.8 / len(SOBOL_OUTPUTS)
     for k, (which, output, label) in enumerate(SOBOL_OUTPUTS):
         data = guided.sensitivity[which].outputs[output]
@@ -92,6 +92,6 @@ def sensitivity_figure(guided: GuidedStudy) -> Any:
     ax.grid(axis="y", alpha=0.3)
     fig.legend(fontsize=9, loc="outside lower center", ncol=2)
     n = guided.sensitivity["basic"].base_samples
-    ax.set_title(f"Figure 17: which uncertainty matters, the paper's law against closed-loop "
+    ax.set_title(f"Figure 17: which uncertainty matters, the paper's law against\nclosed-loop "
                  f"guidance (Sobol total indices, N = {n})", fontsize=11)
     return fig

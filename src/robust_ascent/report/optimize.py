@@ -52,26 +52,34 @@ def write_optimization_outputs(result: OptimizationResult, folder: Path) -> list
 
 
 def _plot_convergence(result: OptimizationResult, path: Path) -> None:
+    """Best objective and smallest constraint violation per generation; each panel says
+    what it shows in its own title, and the log axis reads in plain numbers."""
     plt = pyplot()
+    from matplotlib.ticker import FuncFormatter  # deferred: as pyplot is
 
     generations = [r["generation"] for r in result.history]
-    fig, (ax, bottom) = plt.subplots(2, 1, figsize=(7, 5.6), sharex=True)
+    fig, (ax, bottom) = plt.subplots(2, 1, figsize=(7, 6), sharex=True, layout="constrained")
     label = result.extra.get("objective_label", "objective")
     if result.mode == "pareto":
         label = f"first objective of {label}"
     ax.plot(generations, [r["best_objective"] for r in result.history], "o-", ms=3)
-    ax.set_ylabel(f"best: {label}", fontsize=8)
-    ax.set_title(f"{result.mode} optimisation, {result.algorithm}, seed {result.seed}"
+    ax.set_ylabel("best objective")
+    ax.set_title(f"{result.mode} optimisation, {result.algorithm}, seed {result.seed}: "
+                 f"best {label}"
                  + ("" if result.extra.get("penalty") else
-                    "\nfeasibility first: the objective may rise while the violation falls"),
+                    "\n(feasibility first: the objective may rise while the violation falls)"),
                  fontsize=10)
     violation = [max(r["best_violation"], 1e-6) for r in result.history]
     bottom.semilogy(generations, violation, "o-", ms=3, color="C3")
-    bottom.set_ylabel("smallest violation\n(0 = feasible, shown as 1e-6)", fontsize=8)
+    plain = FuncFormatter(lambda value, _: f"{value:g}")  # '46', not '4.6x10^1'
+    bottom.yaxis.set_major_formatter(plain)
+    bottom.yaxis.set_minor_formatter(plain)
+    bottom.set_ylabel("smallest violation")
+    bottom.set_title("smallest constraint violation (0 = feasible, drawn at 1e-6)", fontsize=10)
     bottom.set_xlabel("generation")
     for axis in (ax, bottom):
         axis.grid(alpha=0.3)
-    fig.tight_layout()
+    fig.align_ylabels()
     fig.savefig(path.with_name(path.name + ".partial.png"), dpi=120)
     plt.close(fig)
     os.replace(path.with_name(path.name + ".partial.png"), path)
