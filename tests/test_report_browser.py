@@ -19,6 +19,7 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pytest
 
 from robust_ascent.report.paper_figures import written_figures
@@ -153,13 +154,15 @@ def test_nothing_outside_the_file_is_requested(probed):
     assert probed["fetched"] == []
 
 
-def test_summary_and_target_lines_are_shown(probed):
+def test_summary_and_target_lines_are_shown(probed, report):
     assert probed["headings"][1] == "Summary"
     assert "Feasible designs" in probed["summary"]
     assert "quick run: not the paper's settings" in probed["title"]
     captions = {c.split(":")[0]: c for c in probed["captions"]}
-    for figure in ("Figure 6", "Figure 7", "Figure 8", "Figure 9", "Figure 11", "Figure 12",
-                   "Figure 15"):
+    repeated = ("Figure 8", "Figure 9")  # not drawn where the optima coincide
+    assert all((figure in captions) is not report.rep.optima_coincide for figure in repeated)
+    for figure in ("Figure 6", "Figure 7", "Figure 11", "Figure 12", "Figure 15",
+                   *([] if report.rep.optima_coincide else repeated)):
         assert "the target, " in captions[figure], figure
     assert "the target, 200 km" in captions["Figure 6"]
     assert "the target, 7800 m/s" in captions["Figure 12"]

@@ -608,7 +608,7 @@ def test_closed_loop_dispersion_figures_separate_reached_and_depleted(closed_loo
                for li in figs["altitude"].axes[0].get_lines()[:len(drawn.samples)]}
     assert len(colours) >= 2  # not one grey for all
     for fig in figs.values():
-        assert "closed-loop law" in fig.axes[0].get_title()
+        assert "closed-loop law" in " ".join(fig.axes[0].get_title().split())
     assert {"propellant_histogram", "shortfall_histogram"} <= set(figs)
 
 
@@ -617,7 +617,7 @@ def test_a_pinned_final_speed_is_shown_as_its_miss_without_offset(closed_loop):
     fig = dispersion_figures(mc, config, drawn, kinds=["speed_histogram"])["speed_histogram"]
     ax = fig.axes[0]
     fig.canvas.draw()
-    assert "pinned by guidance" in ax.get_title()
+    assert "pinned by guidance" in " ".join(ax.get_title().split())  # wrapped to fit
     assert "achieved − target" in ax.get_xlabel()
     assert ax.xaxis.get_offset_text().get_text() == ""
     labels = [t.get_text() for t in ax.get_xticklabels()]
@@ -628,7 +628,7 @@ def test_an_open_loop_final_altitude_is_not_called_pinned(quick):
     rep = quick.rep
     fig = dispersion_figures(rep.montecarlo["basic"], rep.config, None,
                              kinds=["altitude_histogram"])["altitude_histogram"]
-    assert "pinned" not in fig.axes[0].get_title()
+    assert "pinned" not in " ".join(fig.axes[0].get_title().split())
     assert fig.axes[0].get_xlabel() == "final altitude [km]"
 
 

@@ -50,8 +50,8 @@ DEFAULT_FIGURE_NAMES: dict[str, str | None] = {
 }
 """The figure files of ``ascent montecarlo`` by kind; the last two only where relevant."""
 
-_UNITS = {"altitude_m": (("m", 1.0), ("mm", 1e-3), ("µm", 1e-6)),
-          "speed_mps": (("m/s", 1.0), ("mm/s", 1e-3), ("µm/s", 1e-6))}
+_UNITS = {"altitude_m": (("m", 1.0), ("mm", 1e-3), ("µm", 1e-6), ("nm", 1e-9)),
+          "speed_mps": (("m/s", 1.0), ("mm/s", 1e-3), ("µm/s", 1e-6), ("nm/s", 1e-9))}
 
 
 def outcomes_for(mc: MonteCarloResult, config: Config) -> np.ndarray:

@@ -84,8 +84,12 @@ def sensitivity_figure(guided: GuidedStudy) -> Any:
         bars = ax.bar(np.arange(len(names)) + (k - (len(SOBOL_OUTPUTS) - 1) / 2) * width,
                       values, width, yerr=[data["ST_conf"][n] for n in names], capsize=2,
                       label=label)
-        ax.bar_label(bars, labels=[f"{v:.2f}" for v in values], fontsize=VALUE_SIZE - 1,
-                     padding=3, rotation=90)
+        for bar, value in zip(bars, values, strict=True):
+            # at the foot of the bar: above its top the interval would cover it or the axis
+            # clip it
+            ax.text(bar.get_x() + bar.get_width() / 2, 0.02, f"{value:.2f}", rotation=90,
+                    ha="center", va="bottom", fontsize=VALUE_SIZE - 1,
+                    bbox={"facecolor": "white", "edgecolor": "none", "alpha": 0.8, "pad": 1})
     ax.set_xticks(np.arange(len(names)), names, fontsize=10)
     ax.set_ylabel("Sobol total index (bar: confidence)")
     ax.set_ylim(0, 1.25)
