@@ -244,7 +244,6 @@ def test_tables_and_figures_are_legible_at_600_px(probed):
 def _ink(image: Any) -> tuple[float, int]:
     """(fraction of dark pixels, rows of text) of a greyscale PIL image: text lines are runs
     of pixel rows holding dark pixels."""
-    import numpy as np
 
     pixels = np.asarray(image.convert("L"), dtype=float)
     dark = pixels < 128
