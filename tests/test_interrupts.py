@@ -28,17 +28,22 @@ FLYING_WITHIN_S = 600  # bound on start-up, first compilation of the kernels inc
 FLYING = re.compile(r"progress: [\d,]+/2,000,000 trajectories \(")
 
 
+ASCENT_SCRIPT = Path(sys.executable).parent / "ascent"
+"""The installed command, as the README runs it (pip writes it beside this Python)."""
+
+
 class Ascent:
     """``python -m robust_ascent ARGS`` in a process group of its own; stderr read as it
     comes, one progress line at most (the first: the run is flying)."""
 
-    def __init__(self, argv: list[str], cwd: Path | None = None) -> None:
+    def __init__(self, argv: list[str], cwd: Path | None = None, script: bool = False) -> None:
         def own_group() -> None:
             signal.signal(signal.SIGINT, signal.SIG_DFL)  # pytest's children may inherit SIG_IGN
             os.setpgrp()
 
         env = {**os.environ, "ASCENT_PROGRESS_INTERVAL": "1e9"}
-        self.process = subprocess.Popen([sys.executable, "-m", "robust_ascent", *argv],
+        command = [str(ASCENT_SCRIPT)] if script else [sys.executable, "-m", "robust_ascent"]
+        self.process = subprocess.Popen([*command, *argv],
                                         stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
                                         text=True, preexec_fn=own_group, cwd=cwd, env=env)
         self.pid = self.process.pid
@@ -147,12 +152,13 @@ def _interpreter_takes_sigint(pid: int, timeout_s: float = 60) -> None:
 
 
 @pytest.mark.skipif(not Path("/proc/self/status").exists(), reason="reads /proc (Linux)")
+@pytest.mark.skipif(not ASCENT_SCRIPT.exists(), reason="the ascent command is not installed")
 @pytest.mark.parametrize("delay_s", [0.05, 0.2, 0.5, 1, 2])
 def test_ctrl_c_at_start_up(delay_s: float, tmp_path: Path) -> None:
     """Ctrl-C while the interpreter loads its site, the command loads (numpy, numba, ...),
     the configuration is read or the kernels compile: wherever it lands, one line and 130,
     and nothing in --out or the working directory."""
-    run = Ascent([*LONG_RUN, "--no-progress", "--out", "out"], cwd=tmp_path)
+    run = Ascent([*LONG_RUN, "--no-progress", "--out", "out"], cwd=tmp_path, script=True)
     _interpreter_takes_sigint(run.pid)  # the interpreter's own first instant is not ours
     time.sleep(delay_s)  # a start time, not a wait: where start-up is by then does not matter
     _interrupt_and_check(run, [])
