@@ -166,7 +166,10 @@ def build_parser() -> argparse.ArgumentParser:
     mc.add_argument("--stop-ci-width", type=float, metavar="METRES",
                     help="stop once the 95%% interval of sigma(h_f) is narrower than this")
     mc.add_argument("--json", action="store_true", help="print one JSON object")
-    _add_out(mc, "folder for samples, summary and figures")
+    _add_out(mc, "folder for samples, summary and figures (finished chunks are kept there "
+             "until the end)")
+    mc.add_argument("--resume", type=out_folder, metavar="DIR",
+                    help="go on with the interrupted run in DIR (its own settings)")
     mc.add_argument("--no-progress", action="store_true", help="no progress bar")
 
     se = commands.add_parser(

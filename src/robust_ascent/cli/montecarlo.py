@@ -1,42 +1,148 @@
-"""``ascent montecarlo``."""
+"""``ascent montecarlo``.
+
+With --out, each finished chunk is kept in ``DIR/.ascent-partial`` until the results are
+written (studies.montecarlo.ChunkStore); ``--resume DIR`` goes on with a run stopped by
+Ctrl-C, a kill or a full disk, flying only the chunks missing there, with the settings stored
+there. The results are those of an uninterrupted run, bit for bit.
+"""
 
 from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
+from pathlib import Path
 from typing import Any
 
 from rich.console import Console
 from rich.table import Table
 
-from robust_ascent.cli.common import ProgressBar, check_out, config_and_design, write_out
+from robust_ascent.cli.common import ProgressBar, check_out, config_and_design, say_written
+from robust_ascent.errors import ConfigError
 from robust_ascent.optimize import load_study
 from robust_ascent.report.montecarlo import write_montecarlo_outputs
-from robust_ascent.studies.montecarlo import drawn_histories, run_montecarlo
+from robust_ascent.report.output import PARTIAL, OutputFolder
+from robust_ascent.studies.montecarlo import (
+    RUN_FILE,
+    ChunkStore,
+    ChunkWriteError,
+    drawn_histories,
+    run_montecarlo,
+    stored_run,
+)
+
+OVERWRITE_MARK = "overwrite"
+"""A file in the partial folder: the run was started with --overwrite (its resume replaces
+the earlier results in --out as the run would have)."""
+RUN_FLAGS = (("--config", "config", None), ("--vehicle", "vehicle", None),
+             ("--law", "law", None), ("--design", "design", None), ("--study", "study", None),
+             ("--probability", "probability", 0.99865),
+             ("--payload-search", "payload_search", False), ("--samples", "samples", 1000),
+             ("--sampler", "sampler", "mc"), ("--seed", "seed", 0), ("--chunk", "chunk", 10_000),
+             ("--stop-ci-width", "stop_ci_width", None), ("--overwrite", "overwrite", False))
+"""The flags that decide a run's numbers, with their defaults: --resume takes them from the
+folder instead."""
 
 
-def cmd_montecarlo(args: argparse.Namespace) -> None:
-    cfg, x = config_and_design(args)
-    tolerances = None
-    if args.study is not None:
-        tolerances = load_study(args.study).constraints.tolerances
-    check_out(args)
-    with ProgressBar(args.samples, enabled=not args.no_progress) as update:
-        mc = run_montecarlo(
-            cfg, x, samples=args.samples, sampler=args.sampler, seed=args.seed,
-            executor=args.executor, workers=args.workers, scheduler=args.scheduler,
-            chunk_size=args.chunk, stop_ci_width_m=args.stop_ci_width, progress=update,
-            tolerances=tolerances, probability=args.probability,
-            payload_search=args.payload_search,
-        )
-    if args.out is not None:
-        drawn = drawn_histories(mc, cfg)
-        write_out(args, lambda folder: write_montecarlo_outputs(mc, cfg, folder, drawn))
+def cmd_montecarlo(args: argparse.Namespace) -> int:
+    resume = getattr(args, "resume", None)
+    if resume is not None:
+        cfg, settings, out, overwrite = _resumed(args, resume)
+    else:
+        cfg, x = config_and_design(args)
+        tolerances = None
+        if args.study is not None:
+            tolerances = load_study(args.study).constraints.tolerances
+        settings = {"design": x, "samples": args.samples, "sampler": args.sampler,
+                    "seed": args.seed, "chunk_size": args.chunk,
+                    "stop_ci_width_m": args.stop_ci_width, "tolerances": tolerances,
+                    "probability": args.probability, "payload_search": args.payload_search}
+        out, overwrite = args.out, args.overwrite
+        if out is not None and (out / PARTIAL / RUN_FILE).is_file() and not overwrite:
+            raise ConfigError(f"--out {out}: holds an unfinished Monte Carlo: continue it with "
+                              f"--resume {out}, or give --overwrite to start afresh")
+        check_out(args)
+    partial = out / PARTIAL if out is not None else None
+    created = out is not None and not out.exists()
+    if partial is not None and resume is None:
+        ChunkStore(partial, {}, cfg).remove()  # --overwrite: nothing of the earlier run stays
+        if overwrite:
+            partial.mkdir(parents=True)
+            (partial / OVERWRITE_MARK).touch()
+    try:
+        with ProgressBar(settings["samples"], enabled=not args.no_progress) as update:
+            mc = run_montecarlo(cfg, executor=args.executor, workers=args.workers,
+                                scheduler=args.scheduler, progress=update, keep=partial,
+                                **settings)
+        if out is not None and partial is not None:
+            _write_results(mc, cfg, out, partial, overwrite)
+    except KeyboardInterrupt:
+        if partial is None or not (partial / RUN_FILE).is_file():
+            raise
+        print(f"interrupted: {_kept(partial, settings)} kept in {partial}; continue with: "
+              f"ascent montecarlo --resume {out}", file=sys.stderr)
+        return 130
+    except ChunkWriteError as exc:
+        raise ConfigError(f"--out {out}: cannot write {exc.path} ({exc.reason}); the "
+                          f"{exc.kept_samples} samples finished before it are kept in "
+                          f"{exc.folder}: free space, then continue with: ascent montecarlo "
+                          f"--resume {out}") from None
+    except Exception:
+        if partial is not None and not any(partial.glob("chunk-*.npz")):
+            # nothing finished (a bad setting found by the run): leave no trace
+            ChunkStore(partial, {}, cfg).remove()
+            if created and out is not None and not any(out.iterdir()):
+                out.rmdir()
+        raise
     if args.json:
         print(json.dumps(mc.summary, indent=2))
     else:
         _print_montecarlo(mc.summary)
+    return 0
+
+
+def _resumed(args: argparse.Namespace, resume: Path) -> tuple[Any, dict[str, Any], Path, bool]:
+    """The configuration and settings of the run kept in ``resume``, checked against the
+    flags given."""
+    given = [flag for flag, name, default in RUN_FLAGS if getattr(args, name) != default]
+    if given:
+        raise ConfigError(f"--resume continues the stored run with its own settings: drop "
+                          f"{', '.join(given)}")
+    if args.out is not None and args.out != resume:
+        raise ConfigError("--resume DIR continues the run in DIR and writes there: drop --out")
+    partial = resume / PARTIAL
+    if not (partial / RUN_FILE).is_file():
+        raise ConfigError(f"--resume {resume}: no unfinished Monte Carlo there (a run with "
+                          "--out DIR keeps its finished chunks there until its results are "
+                          "written)")
+    run = stored_run(partial)
+    return run.config, run.settings, resume, (partial / OVERWRITE_MARK).is_file()
+
+
+def _kept(partial: Path, settings: dict[str, Any]) -> str:
+    """'3 of 8 finished chunks', as the folder holds them."""
+    chunks = math.ceil(settings["samples"] / settings["chunk_size"])
+    found = len(list(partial.glob("chunk-*.npz")))
+    return f"{found} of {chunks} finished chunk{'s' if chunks != 1 else ''}"
+
+
+def _write_results(mc: Any, cfg: Any, out: Path, partial: Path, overwrite: bool) -> None:
+    """The run's files into --out, all or nothing; then the kept chunks go. A write error
+    names the file and keeps the chunks, from which --resume writes the results again."""
+    drawn = drawn_histories(mc, cfg)
+    staged = OutputFolder(out, overwrite=overwrite)
+    try:
+        with staged as folder:
+            write_montecarlo_outputs(mc, cfg, folder, drawn)
+    except OSError as exc:
+        name = Path(exc.filename).name if exc.filename else "a result file"
+        raise ConfigError(f"--out {out}: cannot write {name} ({exc.strerror or exc}); no "
+                          f"result was written and the run's finished chunks are kept in "
+                          f"{partial}: free space, then: ascent montecarlo --resume {out}") \
+            from None
+    ChunkStore(partial, {}, cfg).remove()
+    say_written(out, staged.written, staged.kept)
 
 
 def _print_montecarlo(summary: dict[str, Any]) -> None:

@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 
 from robust_ascent.config.models import Config, Tolerances
+from robust_ascent.report.output import naming, save_npz
 from robust_ascent.report.pyplot import pyplot
 from robust_ascent.report.trajectory import FRAME_WORDS, in_target_frame
 from robust_ascent.studies.montecarlo import DrawnHistories, MonteCarloResult, quantities
@@ -59,9 +60,12 @@ def write_montecarlo_outputs(mc: MonteCarloResult, config: Config, folder: Path,
         arrays["propellant_left_kg"] = mc.propellant_left_kg
     tolerances = Tolerances(**mc.summary["success"]["tolerances"])
     arrays["success"] = result.reached(config.target, tolerances)  # ok and within the tolerances
-    np.savez_compressed(folder / "samples.npz", **arrays)
-    (folder / "summary.json").write_text(json.dumps(mc.summary, indent=2) + "\n")
-    with (folder / "summary.csv").open("w", newline="") as handle:
+    arrays.update(reached_arrays(mc, config, tolerances))
+    save_npz(folder / "samples.npz", arrays)  # the same run gives the same bytes
+    with naming(folder / "summary.json"):
+        (folder / "summary.json").write_text(json.dumps(mc.summary, indent=2) + "\n")
+    with naming(folder / "summary.csv"), (folder / "summary.csv").open("w",
+                                                                      newline="") as handle:
         writer = csv.writer(handle)
         writer.writerow(["quantity", *STAT_KEYS])
         names = [*quantities(config, result)]
@@ -72,7 +76,8 @@ def write_montecarlo_outputs(mc: MonteCarloResult, config: Config, folder: Path,
             writer.writerow([summary_csv_name(name, config.target.velocity_frame),
                              *("" if stats[k] is None else f"{stats[k]:.10g}"
                                for k in STAT_KEYS)])
-    with (folder / "reliability.csv").open("w", newline="") as handle:
+    with naming(folder / "reliability.csv"), (folder / "reliability.csv").open(
+            "w", newline="") as handle:
         writer = csv.writer(handle)
         writer.writerow(["quantity", "value"])
         success_stats = mc.summary["success"]
@@ -86,6 +91,22 @@ def write_montecarlo_outputs(mc: MonteCarloResult, config: Config, folder: Path,
         if "payload_capability_kg" in mc.summary:
             writer.writerow(["payload_capability_kg", mc.summary["payload_capability_kg"]])
     write_dispersion_figures(mc, config, folder, drawn)
+
+
+def reached_arrays(mc: MonteCarloResult, config: Config,
+                   tolerances: Tolerances) -> dict[str, np.ndarray]:
+    """samples.npz's per-sample verdict: ``reached`` (ended ok within the tolerances), the
+    misses of the target (``miss_altitude_m``, ``miss_speed_mps``,
+    ``miss_flight_path_angle_deg``: final minus target, speed and angle in the target's
+    frame ``velocity_frame``) and the tolerances used (``tolerance_*``, the same units)."""
+    reached = mc.reached if mc.reached is not None else mc.result.reached(config.target,
+                                                                          tolerances)
+    misses = mc.misses if mc.misses is not None else mc.result.target_misses(config.target)
+    arrays = {"reached": reached}
+    for j, name in enumerate(("altitude_m", "speed_mps", "flight_path_angle_deg")):
+        arrays[f"miss_{name}"] = misses[:, j]
+        arrays[f"tolerance_{name}"] = np.array(getattr(tolerances, name))
+    return arrays
 
 
 DEFAULT_FIGURE_NAMES: dict[str, str | None] = {
@@ -111,7 +132,8 @@ def write_dispersion_figures(mc: MonteCarloResult, config: Config, folder: Path,
     for kind, fig in figures.items():
         name = chosen[kind]
         assert name is not None
-        fig.savefig(folder / name, dpi=120)
+        with naming(folder / name):
+            fig.savefig(folder / name, dpi=120)
         plt.close(fig)
 
 

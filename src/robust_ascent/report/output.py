@@ -9,6 +9,11 @@ the tool did not write are never removed: a manifest entry counts only while the
 has the size and modification time recorded, and a file of the user's that has the name of a
 new result is kept, renamed ``NAME.before-overwrite``. The move into place holds a lock on the
 folder and is not cut in two by Ctrl-C.
+
+A long run may keep its finished parts in ``PARTIAL`` inside the destination while it works
+(a Monte Carlo's chunks), so that an interrupted run can go on; that folder is the tool's own
+bookkeeping, not a result. ``save_npz`` writes the same bytes for the same arrays (no time
+stamps), and ``naming`` makes a write error name its file.
 """
 
 from __future__ import annotations
@@ -19,9 +24,13 @@ import os
 import shutil
 import socket
 import tempfile
+import zipfile
 from collections.abc import Iterable, Iterator
 from pathlib import Path
 from types import TracebackType
+from typing import Any
+
+import numpy as np
 
 from robust_ascent.errors import ConfigError
 from robust_ascent.interrupts import sigint_deferred
@@ -29,6 +38,11 @@ from robust_ascent.interrupts import sigint_deferred
 MANIFEST = ".ascent-outputs.json"
 LOCK = ".ascent-outputs.lock"
 STAGING_PREFIX = ".ascent-staging-"
+PARTIAL = ".ascent-partial"
+"""The folder inside --out where a run keeps its finished parts until its results are in."""
+NPZ_DATE_TIME = (1980, 1, 1, 0, 0, 0)
+"""The time stamp of every member of an npz save_npz writes (zip's earliest): no clock in
+the bytes."""
 KEPT_SUFFIX = ".before-overwrite"
 _HOST = "".join(c if c.isalnum() or c in "._" else "_" for c in socket.gethostname()) or "host"
 SHOWN = 4  # names listed in a message before "and N more"
@@ -89,7 +103,37 @@ def previous_outputs(folder: Path) -> list[str]:
 def _held(folder: Path) -> list[str]:
     """What a folder holds, less this tool's own bookkeeping."""
     return sorted(e.name for e in folder.iterdir()
-                  if e.name not in (MANIFEST, LOCK) and not e.name.startswith(STAGING_PREFIX))
+                  if e.name not in (MANIFEST, LOCK, PARTIAL)
+                  and not e.name.startswith(STAGING_PREFIX))
+
+
+def save_npz(path: Path, arrays: dict[str, Any], *, compressed: bool = True) -> None:
+    """``numpy.savez(_compressed)`` whose bytes depend on the arrays alone.
+
+    numpy stamps each member with the wall clock, so two saves of the same arrays a second
+    apart differ; here every member carries NPZ_DATE_TIME. ``numpy.load`` reads the file as
+    it reads numpy's own (members ``NAME.npy`` in the order given).
+    """
+    method = zipfile.ZIP_DEFLATED if compressed else zipfile.ZIP_STORED
+    with naming(path), zipfile.ZipFile(path, "w", compression=method, allowZip64=True) as zf:
+        for name, value in arrays.items():
+            info = zipfile.ZipInfo(name + ".npy", date_time=NPZ_DATE_TIME)
+            info.compress_type = method
+            info.external_attr = 0o600 << 16  # fixed permissions: nothing of the umask
+            with zf.open(info, "w", force_zip64=True) as member:
+                np.lib.format.write_array(member, np.asanyarray(value), allow_pickle=False)
+
+
+@contextlib.contextmanager
+def naming(path: Path) -> Iterator[None]:
+    """An OSError raised inside names ``path`` when it names no file (a write that fails
+    for a full disk names none)."""
+    try:
+        yield
+    except OSError as exc:
+        if exc.filename is None:
+            exc.filename = str(path)
+        raise
 
 
 def clear_previous_outputs(folder: Path) -> None:
