@@ -110,16 +110,16 @@ def _held(folder: Path) -> list[str]:
 def save_npz(path: Path, arrays: dict[str, Any], *, compressed: bool = True) -> None:
     """``numpy.savez(_compressed)`` whose bytes depend on the arrays alone.
 
-    numpy stamps each member with the wall clock, so two saves of the same arrays a second
-    apart differ; here every member carries NPZ_DATE_TIME. ``numpy.load`` reads the file as
-    it reads numpy's own (members ``NAME.npy`` in the order given).
+    numpy 2.4 on CPython 3.11 already writes the same bytes (zipfile stamps a member opened
+    for writing by name with 1980-01-01), but that is zipfile's default, not a promise;
+    here every member carries NPZ_DATE_TIME explicitly, and the bytes are numpy's own
+    (tests/test_resume.py compares them).
     """
     method = zipfile.ZIP_DEFLATED if compressed else zipfile.ZIP_STORED
     with naming(path), zipfile.ZipFile(path, "w", compression=method, allowZip64=True) as zf:
         for name, value in arrays.items():
             info = zipfile.ZipInfo(name + ".npy", date_time=NPZ_DATE_TIME)
             info.compress_type = method
-            info.external_attr = 0o600 << 16  # fixed permissions: nothing of the umask
             with zf.open(info, "w", force_zip64=True) as member:
                 np.lib.format.write_array(member, np.asanyarray(value), allow_pickle=False)
 

@@ -424,10 +424,10 @@ def run_montecarlo(
             probability=probability, payload_search=payload_search), config)
     stored = store.open(spans) if store is not None else {}
 
+    missing = [(a, b) for a, b in spans if a not in stored]  # not kept by an earlier run
+
     def chunks() -> Iterator[tuple[Any, ...]]:
-        for a, b in spans:
-            if a in stored:
-                continue  # kept by an earlier, interrupted run
+        for a, b in missing:
             factors = lhs[a:b] if lhs is not None else sample_factors(config, sampler, seed, a, b)
             yield (config, design, factors, aero_table)
 
