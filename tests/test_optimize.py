@@ -69,15 +69,29 @@ def test_same_seed_same_result(config, mode, algorithm):
     assert c.best != a.best
 
 
-@pytest.mark.parametrize("mode", ["deterministic", "robust"])
-def test_kill_and_resume_equals_an_uninterrupted_run(config, tmp_path, mode):
-    study = _study(population=12, generations=6, samples=10)
-    whole = optimize(config, study, mode, "ga")
-    stopped = optimize(config, study, mode, "ga", out=tmp_path, stop_after=3)
+TIMING = ("wall_time_s",)
+
+
+@pytest.mark.parametrize(("mode", "algorithm"), [("deterministic", "ga"), ("robust", "ga"),
+                                                 ("pareto", "nsga2"), ("deterministic", "de")])
+def test_kill_and_resume_equals_an_uninterrupted_run(config, tmp_path, mode, algorithm):
+    """The data-only checkpoint resumes by replaying the stored evaluations into an algorithm
+    re-created from the seed: every number of the result, the front included, is bitwise
+    that of an uninterrupted run, and the generations after the stop are flown, not
+    replayed."""
+    study = _study(population=12, generations=6, samples=10, handling="penalty")
+    whole = optimize(config, study, mode, algorithm)
+    stopped = optimize(config, study, mode, algorithm, out=tmp_path, stop_after=3)
     assert stopped.interrupted and len(stopped.history) == 3
+    assert {p.name for p in tmp_path.iterdir()} == {"checkpoint.json", "checkpoint.npz"}
     resumed = optimize(resume=tmp_path)
     assert not resumed.interrupted
     assert resumed.best == whole.best
+    assert resumed.front == whole.front and resumed.evaluations == whole.evaluations
+    assert resumed.trajectories == whole.trajectories
+    drop = {"wall_time_s"}
+    assert ({k: v for k, v in resumed.as_json().items() if k not in drop}
+            == {k: v for k, v in whole.as_json().items() if k not in drop})
     assert [r["best_objective"] for r in resumed.history] == [
         r["best_objective"] for r in whole.history]
 
@@ -171,10 +185,24 @@ def test_bounds_outside_the_pitch_program_are_refused(config):
 
 
 def test_corrupt_checkpoint_is_one_line(tmp_path, capsys):
-    (tmp_path / "checkpoint.pkl").write_text("garbage\n")
+    (tmp_path / "checkpoint.json").write_text("garbage\n")
     assert main(["optimize", "--resume", str(tmp_path), "--no-progress"]) == 2
     err = capsys.readouterr().err
     assert "is not a usable checkpoint" in err and err.count("\n") == 1
+
+
+def test_an_old_pickled_checkpoint_is_refused_never_loaded(tmp_path, capsys):
+    """A pickle that would run code when loaded: the message says where it came from."""
+    marker = tmp_path / "ran"
+    payload = (b"cos\nsystem\n(S'touch " + str(marker).encode() + b"'\ntR.")
+    (tmp_path / "checkpoint.pkl").write_bytes(payload)
+    assert main(["optimize", "--resume", str(tmp_path), "--no-progress"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "checkpoint.pkl comes from an older version" in err
+    assert "start the run again" in err and not marker.exists()
+    with pytest.raises(ConfigError, match="older version"):
+        optimize(resume=tmp_path)
+    assert not marker.exists()
 
 
 def test_robust_record_reports_sigma(config):
@@ -213,7 +241,7 @@ def test_cli_out_writes_result_history_and_front(tmp_path, capsys):
     assert (out / "front.csv").read_text().startswith("t1_s,tf_s,theta1_deg")
     for name in ("convergence.png", "front.png"):
         assert (out / name).read_bytes()[:4] == b"\x89PNG"
-    assert (out / "checkpoint.pkl").exists()
+    assert (out / "checkpoint.json").exists() and (out / "checkpoint.npz").exists()
 
 
 @pytest.mark.parametrize(
@@ -224,7 +252,7 @@ def test_cli_out_writes_result_history_and_front(tmp_path, capsys):
         (["--mode", "pareto", "--algorithm", "ga"], "--mode pareto goes with --algorithm nsga2"),
         (["--generations", "0"], "study: algorithm.generations"),
         (["--constraints", "soft"], "study: constraints.handling"),
-        (["--resume", "/nonexistent/run"], "no checkpoint.pkl there"),
+        (["--resume", "/nonexistent/run"], "no checkpoint.json there"),
     ],
 )
 def test_cli_bad_arguments(args, expected, capsys):

@@ -19,7 +19,13 @@ from robust_ascent.config.io import describe_validation_error
 from robust_ascent.errors import ConfigError
 from robust_ascent.guidance import law_named
 from robust_ascent.optimize import load_study, optimize
-from robust_ascent.optimize.run import CHECKPOINT
+from robust_ascent.optimize.run import (
+    CHECKPOINT,
+    CHECKPOINT_ARRAYS,
+    OLD_CHECKPOINT,
+    CheckpointWriteError,
+    old_checkpoint_message,
+)
 from robust_ascent.report.optimize import write_optimization_outputs
 from robust_ascent.report.output import (
     check_output_folder,
@@ -53,6 +59,8 @@ def cmd_optimize(args: argparse.Namespace) -> int:
         raise ConfigError("--resume DIR continues the run in DIR and writes there: drop --out")
     out = args.out if args.out is not None else args.resume
     if args.resume is not None:
+        if not (args.resume / CHECKPOINT).is_file() and (args.resume / OLD_CHECKPOINT).exists():
+            raise ConfigError(old_checkpoint_message(args.resume))
         if not (args.resume / CHECKPOINT).is_file():
             raise ConfigError(f"--resume {args.resume}: no {CHECKPOINT} there (start a run "
                               "with --out DIR to keep one)")
@@ -64,25 +72,38 @@ def cmd_optimize(args: argparse.Namespace) -> int:
                             overwrite_hint="give --overwrite")
         if args.overwrite:  # this run starts afresh: nothing of the earlier one stays
             clear_previous_outputs(Path(out))
-            (Path(out) / CHECKPOINT).unlink(missing_ok=True)
+            for name in (CHECKPOINT, CHECKPOINT_ARRAYS, OLD_CHECKPOINT):
+                (Path(out) / name).unlink(missing_ok=True)
     elif args.overwrite:
         raise ConfigError("--overwrite applies to the results in --out: give --out DIR")
     mode = args.mode or "deterministic"
     algorithm = args.algorithm or ("nsga2" if mode == "pareto" else "ga")
-    with GenerationProgressBar(total, enabled=not args.no_progress) as update:
-        result = optimize(cfg, study, mode, algorithm, out=out, resume=args.resume,
-                          polish=args.polish, progress=update)
+    try:
+        with GenerationProgressBar(total, enabled=not args.no_progress) as update:
+            result = optimize(cfg, study, mode, algorithm, out=out, resume=args.resume,
+                              polish=args.polish, progress=update)
+    except CheckpointWriteError as exc:
+        kept = (f"the checkpoint of generation {exc.kept_generation} is kept in {out}: free "
+                f"space, then: ascent optimize --resume {out}" if exc.kept_generation else
+                "no checkpoint was kept (this was the first): free space, then start again")
+        raise ConfigError(f"--out {out}: cannot write {exc.path} ({exc.reason}); "
+                          f"{kept}") from None
     if result.extra.get("finished_before_resume"):
         print(f"the run in {args.resume} had already finished: its result is shown again",
               file=sys.stderr)
     if out is not None:
         try:
             names = write_optimization_outputs(result, Path(out))
-            names.append(CHECKPOINT)
+            names += [CHECKPOINT, CHECKPOINT_ARRAYS]
             record_outputs(Path(out), names, overwrite=args.overwrite)
         except OSError as exc:
-            raise ConfigError(f"--out {out}: cannot write there "
-                              f"({exc.strerror or exc})") from None
+            name = Path(exc.filename).name if exc.filename else "a result file"
+            kept = (f"the checkpoint of generation {len(result.history)} is kept there: free "
+                    f"space, then: ascent optimize --resume {out} (it writes the results "
+                    "again)" if (Path(out) / CHECKPOINT).is_file() else "free space and run "
+                    "again")
+            raise ConfigError(f"--out {out}: cannot write {name} "
+                              f"({exc.strerror or exc}); {kept}") from None
         say_written(out, sorted(names))
     elif not result.interrupted:
         print("nothing was saved: give --out DIR to keep the result, figures and a checkpoint "

@@ -10,6 +10,7 @@ from typing import Any
 
 from robust_ascent.guidance import law_named
 from robust_ascent.optimize.run import OptimizationResult
+from robust_ascent.report.output import naming
 from robust_ascent.report.pyplot import pyplot
 
 HISTORY_COLUMNS = ("generation", "evaluations", "best_objective", "best_violation",
@@ -18,8 +19,12 @@ HISTORY_COLUMNS = ("generation", "evaluations", "best_objective", "best_violatio
 
 def _atomic_write(path: Path, text: str) -> None:
     partial = path.with_name(path.name + ".partial")
-    partial.write_text(text)
-    os.replace(partial, path)
+    with naming(path):  # a full disk names the result, not the temporary file
+        try:
+            partial.write_text(text)
+            os.replace(partial, path)
+        finally:
+            partial.unlink(missing_ok=True)
 
 
 def write_optimization_outputs(result: OptimizationResult, folder: Path) -> list[str]:
@@ -72,7 +77,8 @@ def _plot_convergence(result: OptimizationResult, path: Path) -> None:
     for axis in (ax, bottom):
         axis.grid(alpha=0.3)
     fig.tight_layout()
-    fig.savefig(path.with_name(path.name + ".partial.png"), dpi=120)
+    with naming(path):
+        fig.savefig(path.with_name(path.name + ".partial.png"), dpi=120)
     plt.close(fig)
     os.replace(path.with_name(path.name + ".partial.png"), path)
 
@@ -137,6 +143,7 @@ def _finish_front(fig: Any, ax: Any, path: Path) -> None:
     ax.grid(alpha=0.3)
     ax.legend()
     fig.tight_layout()
-    fig.savefig(path.with_name(path.name + ".partial.png"), dpi=120)
+    with naming(path):
+        fig.savefig(path.with_name(path.name + ".partial.png"), dpi=120)
     plt.close(fig)
     os.replace(path.with_name(path.name + ".partial.png"), path)
