@@ -7,20 +7,23 @@ behaviour it checks.
 from __future__ import annotations
 
 import csv
+import errno
 import json
 import os
 import signal
 import subprocess
 import sys
 import tomllib
+from pathlib import Path
 
-import dill
+import numpy as np
 import pytest
 
 from robust_ascent.cli import main
 from robust_ascent.config import load_config
 from robust_ascent.errors import ConfigError
 from robust_ascent.optimize import Study, optimize
+import robust_ascent.optimize.run as run_module
 from robust_ascent.optimize.run import CHECKPOINT, CHECKPOINT_VERSION
 from robust_ascent.optimize.study import Algorithm, Robust
 from robust_ascent.optimize.template import study_template_text
@@ -197,41 +200,104 @@ def _tiny_study(generations: int = 3) -> Study:
 
 def test_ctrl_c_during_a_checkpoint_write_keeps_the_generation_it_reports(config, tmp_path,
                                                                           monkeypatch):
-    real_dump = dill.dump
+    real_atomic = run_module._atomic
     calls = []
 
-    def dump_hit_by_ctrl_c(state, handle, **kwargs):
-        calls.append(1)
-        if len(calls) == 2:  # Ctrl-C arrives while generation 2 is being written
+    def atomic_hit_by_ctrl_c(path, write, kept):
+        calls.append(path.name)
+        if len(calls) == 3:  # Ctrl-C arrives while generation 2's arrays are being written
             os.kill(os.getpid(), signal.SIGINT)
-        real_dump(state, handle, **kwargs)
+        real_atomic(path, write, kept)
 
-    monkeypatch.setattr(dill, "dump", dump_hit_by_ctrl_c)
+    monkeypatch.setattr(run_module, "_atomic", atomic_hit_by_ctrl_c)
     result = optimize(config, _tiny_study(), "deterministic", "ga", out=tmp_path)
     assert result.interrupted and len(result.history) == 2
-    with (tmp_path / CHECKPOINT).open("rb") as handle:
-        stored = dill.load(handle)
-    assert len(stored["history"]) == 2
+    stored = json.loads((tmp_path / CHECKPOINT).read_text())
+    assert len(stored["history"]) == 2 and stored["generations"] == 2
     assert not list(tmp_path.glob("*.partial"))
 
 
 @pytest.mark.parametrize(("key", "value"), [
     ("history", "not a list"), ("elapsed_s", "soon"), ("polish", 3), ("mode", "fast"),
-    ("algorithm", {"not": "pymoo"}), ("history", [{}]),
+    ("algorithm_name", {"not": "pymoo"}), ("history", [{}]),
     ("history", [{"generation": 1, "evaluations": 4, "best_objective": -1.0,
                   "best_violation": "x", "feasible": False, "trajectories_per_second": 1.0}]),
     ("mode", "pareto"),  # a GA checkpoint of a deterministic run
+    ("config_toml", "[vehicle]\nnot = 'a vehicle'\n"), ("study", {"seed": "one"}),
+    ("generations", 7),
 ])
 def test_a_checkpoint_with_wrong_types_is_one_line(config, tmp_path, capsys, key, value):
     optimize(config, _tiny_study(1), "deterministic", "ga", out=tmp_path)
-    with (tmp_path / CHECKPOINT).open("rb") as handle:
-        state = dill.load(handle)
+    state = json.loads((tmp_path / CHECKPOINT).read_text())
     assert state["version"] == CHECKPOINT_VERSION
     state[key] = value
-    with (tmp_path / CHECKPOINT).open("wb") as handle:
-        dill.dump(state, handle)
+    (tmp_path / CHECKPOINT).write_text(json.dumps(state))
     assert main(["optimize", "--resume", str(tmp_path), "--no-progress"]) == 2
     _one_error_line(capsys, "damaged", key)
+
+
+def test_a_checkpoint_that_does_not_replay_is_one_line(config, tmp_path, capsys):
+    """Stored evaluations that are not the ones the seed's algorithm asks for (another
+    version's, or edited): refused, not resumed into a different run."""
+    optimize(config, _tiny_study(3), "deterministic", "ga", out=tmp_path, stop_after=2)
+    with np.load(tmp_path / "checkpoint.npz") as data:
+        arrays = {k: data[k] for k in data.files}
+    arrays["X_1"] = ~arrays["X_1"]
+    np.savez(tmp_path / "checkpoint.npz", **arrays)
+    assert main(["optimize", "--resume", str(tmp_path), "--no-progress"]) == 2
+    _one_error_line(capsys, "cannot be replayed to generation 2", "start the run again")
+    (tmp_path / "checkpoint.npz").write_bytes(b"not an npz")
+    assert main(["optimize", "--resume", str(tmp_path), "--no-progress"]) == 2
+    _one_error_line(capsys, "checkpoint.npz is missing or damaged")
+
+
+def test_a_full_disk_during_optimize_names_the_file_and_the_way_on(config, tmp_path,
+                                                                   monkeypatch, capsys):
+    """ENOSPC simulated at generation 3's checkpoint: generation 2's is kept and resumes to
+    the uninterrupted result; at the results, the checkpoint is kept and resume writes them."""
+    real_atomic = run_module._atomic
+    calls = []
+
+    def full_disk(path, write, kept):
+        calls.append(1)
+        if len(calls) == 5:  # generation 3's npz
+            def failing(handle):
+                raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+            write = failing
+        real_atomic(path, write, kept)
+
+    monkeypatch.setattr(run_module, "_atomic", full_disk)
+    out = tmp_path / "run"
+    argv = [*TINY_OPTIMIZE[:2], "4", *TINY_OPTIMIZE[3:], "--out", str(out), "--json"]
+    assert main(argv) == 2
+    _one_error_line(capsys, f"cannot write {out / 'checkpoint.npz'} (No space left on device)",
+                    "the checkpoint of generation 2 is kept",
+                    f"free space, then: ascent optimize --resume {out}")
+    assert json.loads((out / CHECKPOINT).read_text())["generations"] == 2
+    assert not list(out.glob("*.partial"))
+    monkeypatch.setattr(run_module, "_atomic", real_atomic)
+    assert main(["optimize", "--resume", str(out), "--no-progress", "--json"]) == 0
+    resumed = json.loads(capsys.readouterr().out)
+    assert main([*argv[:-3], "--json"]) == 0
+    whole = json.loads(capsys.readouterr().out)
+    assert resumed["best"] == whole["best"]
+
+    real_write_text = Path.write_text
+
+    def results_full(self, text, *args, **kwargs):
+        if self.name == "convergence.csv.partial":  # a write error names no file
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+        return real_write_text(self, text, *args, **kwargs)
+
+    monkeypatch.setattr(Path, "write_text", results_full)
+    assert main(["optimize", "--resume", str(out), "--no-progress"]) == 2
+    _one_error_line(capsys, "cannot write convergence.csv (No space left on device)",
+                    "the checkpoint of generation 4 is kept there",
+                    f"ascent optimize --resume {out}")
+    assert not list(out.glob("*.partial"))
+    monkeypatch.setattr(Path, "write_text", real_write_text)
+    assert main(["optimize", "--resume", str(out), "--no-progress"]) == 0
+    assert (out / "convergence.csv").is_file()
 
 
 def test_resume_of_a_finished_run_says_so(tmp_path, capsys):

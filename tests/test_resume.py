@@ -259,3 +259,29 @@ def test_npz_bytes_do_not_depend_on_the_clock(tmp_path, monkeypatch):
     assert (tmp_path / "one.npz").read_bytes() == (tmp_path / "numpy.npz").read_bytes()
     with np.load(tmp_path / "one.npz", allow_pickle=False) as data:
         assert data.files == ["a", "b", "c"] and np.array_equal(data["b"], arrays["b"])
+
+
+def test_a_real_full_file_system_keeps_the_chunks_and_resumes(whole, tmp_path, capsys):
+    """A 256 KiB tmpfs (root only; skipped elsewhere): the run stops at the first chunk that
+    does not fit, names it, keeps the ones before; grown to 64 MiB, --resume ends it."""
+    mount = tmp_path / "small"
+    mount.mkdir()
+    done = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=256k", "none", str(mount)],
+                          capture_output=True)
+    if done.returncode != 0:
+        pytest.skip("cannot mount a tmpfs here (needs root): "
+                    + done.stderr.decode(errors="replace").strip())
+    try:
+        out = mount / "run"
+        capsys.readouterr()
+        assert main([*RUN, "--out", str(out)]) == 2
+        line = _one_error_line(capsys, "No space left on device", "finished before it are "
+                               "kept in", f"ascent montecarlo --resume {out}")
+        kept = _chunk_files(out)
+        assert 0 < len(kept) < CHUNKS and f"chunk-{len(kept) * 800:09d}.npz" in line
+        assert not list((out / PARTIAL).glob(".chunk-*"))
+        subprocess.run(["mount", "-o", "remount,size=64m", str(mount)], check=True)
+        assert main(["montecarlo", "--resume", str(out), "--no-progress", "--json"]) == 0
+        _same_results(whole, out)
+    finally:
+        subprocess.run(["umount", str(mount)], capture_output=True)

@@ -88,9 +88,6 @@ def cmd_optimize(args: argparse.Namespace) -> int:
                 "no checkpoint was kept (this was the first): free space, then start again")
         raise ConfigError(f"--out {out}: cannot write {exc.path} ({exc.reason}); "
                           f"{kept}") from None
-    if result.extra.get("finished_before_resume"):
-        print(f"the run in {args.resume} had already finished: its result is shown again",
-              file=sys.stderr)
     if out is not None:
         try:
             names = write_optimization_outputs(result, Path(out))
@@ -105,6 +102,9 @@ def cmd_optimize(args: argparse.Namespace) -> int:
             raise ConfigError(f"--out {out}: cannot write {name} "
                               f"({exc.strerror or exc}); {kept}") from None
         say_written(out, sorted(names))
+    if result.extra.get("finished_before_resume"):  # after the files: an error is one line
+        print(f"the run in {args.resume} had already finished: its result is shown again",
+              file=sys.stderr)
     elif not result.interrupted:
         print("nothing was saved: give --out DIR to keep the result, figures and a checkpoint "
               "to resume from", file=sys.stderr)
