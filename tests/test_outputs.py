@@ -19,11 +19,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+import robust_ascent.optimize.run as run_module
 from robust_ascent.cli import main
 from robust_ascent.config import load_config
 from robust_ascent.errors import ConfigError
 from robust_ascent.optimize import Study, optimize
-import robust_ascent.optimize.run as run_module
 from robust_ascent.optimize.run import CHECKPOINT, CHECKPOINT_VERSION
 from robust_ascent.optimize.study import Algorithm, Robust
 from robust_ascent.optimize.template import study_template_text
