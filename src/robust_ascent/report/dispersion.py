@@ -18,6 +18,7 @@ from typing import Any
 import numpy as np
 
 from robust_ascent.config.models import Config, Tolerances
+from robust_ascent.report.output import naming
 from robust_ascent.report.pyplot import pyplot
 from robust_ascent.report.trajectory import FRAME_WORDS, in_target_frame
 from robust_ascent.studies.montecarlo import DrawnHistories, MonteCarloResult, quantities
@@ -96,7 +97,8 @@ def write_dispersion_figures(mc: MonteCarloResult, config: Config, folder: Path,
     for kind, fig in figures.items():
         name = chosen[kind]
         assert name is not None
-        fig.savefig(folder / name, dpi=120)
+        with naming(folder / name):  # a full disk's error names no file by itself
+            fig.savefig(folder / name, dpi=120)
         plt.close(fig)
 
 
