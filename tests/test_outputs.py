@@ -337,8 +337,10 @@ def test_pareto_front_csv_has_violation_and_the_starred_design(tmp_path, capsys)
 
 
 def test_objective_is_printed_with_what_it_is(capsys):
+    """The objective reads as what it is, a positive mass (the optimiser minimises -m_f)."""
     assert main(TINY_OPTIMIZE) == 0
-    assert "-m_f [t]" in capsys.readouterr().out
+    out = capsys.readouterr().out
+    assert "objective: final mass (t), maximised" in out and "-157.5" not in out
 
 
 # --- reproduce --from: as strict as a config file ----------------------------------------
