@@ -19,12 +19,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-import robust_ascent.optimize.run as run_module
+import robust_ascent.optimize.checkpoint as checkpoint_module
 from robust_ascent.cli import main
 from robust_ascent.config import load_config
 from robust_ascent.errors import ConfigError
 from robust_ascent.optimize import Study, optimize
-from robust_ascent.optimize.run import CHECKPOINT, CHECKPOINT_VERSION
+from robust_ascent.optimize.checkpoint import CHECKPOINT, CHECKPOINT_VERSION
 from robust_ascent.optimize.study import Algorithm, Robust
 from robust_ascent.optimize.template import study_template_text
 from robust_ascent.report.output import LOCK, MANIFEST, STAGING_PREFIX
@@ -200,7 +200,7 @@ def _tiny_study(generations: int = 3) -> Study:
 
 def test_ctrl_c_during_a_checkpoint_write_keeps_the_generation_it_reports(config, tmp_path,
                                                                           monkeypatch):
-    real_atomic = run_module._atomic
+    real_atomic = checkpoint_module.atomic_write
     calls = []
 
     def atomic_hit_by_ctrl_c(path, write, kept):
@@ -209,7 +209,7 @@ def test_ctrl_c_during_a_checkpoint_write_keeps_the_generation_it_reports(config
             os.kill(os.getpid(), signal.SIGINT)
         real_atomic(path, write, kept)
 
-    monkeypatch.setattr(run_module, "_atomic", atomic_hit_by_ctrl_c)
+    monkeypatch.setattr(checkpoint_module, "atomic_write", atomic_hit_by_ctrl_c)
     result = optimize(config, _tiny_study(), "deterministic", "ga", out=tmp_path)
     assert result.interrupted and len(result.history) == 2
     stored = json.loads((tmp_path / CHECKPOINT).read_text())
@@ -255,7 +255,7 @@ def test_a_full_disk_during_optimize_names_the_file_and_the_way_on(config, tmp_p
                                                                    monkeypatch, capsys):
     """ENOSPC simulated at generation 3's checkpoint: generation 2's is kept and resumes to
     the uninterrupted result; at the results, the checkpoint is kept and resume writes them."""
-    real_atomic = run_module._atomic
+    real_atomic = checkpoint_module.atomic_write
     calls = []
 
     def full_disk(path, write, kept):
@@ -266,7 +266,7 @@ def test_a_full_disk_during_optimize_names_the_file_and_the_way_on(config, tmp_p
             write = failing
         real_atomic(path, write, kept)
 
-    monkeypatch.setattr(run_module, "_atomic", full_disk)
+    monkeypatch.setattr(checkpoint_module, "atomic_write", full_disk)
     out = tmp_path / "run"
     argv = [*TINY_OPTIMIZE[:2], "4", *TINY_OPTIMIZE[3:], "--out", str(out), "--json"]
     assert main(argv) == 2
@@ -275,7 +275,7 @@ def test_a_full_disk_during_optimize_names_the_file_and_the_way_on(config, tmp_p
                     f"free space, then: ascent optimize --resume {out}")
     assert json.loads((out / CHECKPOINT).read_text())["generations"] == 2
     assert not list(out.glob("*.partial"))
-    monkeypatch.setattr(run_module, "_atomic", real_atomic)
+    monkeypatch.setattr(checkpoint_module, "atomic_write", real_atomic)
     assert main(["optimize", "--resume", str(out), "--no-progress", "--json"]) == 0
     resumed = json.loads(capsys.readouterr().out)
     assert main([*argv[:-3], "--json"]) == 0

@@ -21,8 +21,9 @@ from robust_ascent.cli import main
 from robust_ascent.errors import ConfigError
 from robust_ascent.report import output
 from robust_ascent.report.output import PARTIAL, save_npz
-from robust_ascent.studies import montecarlo
-from robust_ascent.studies.montecarlo import RUN_FILE, run_montecarlo
+from robust_ascent.studies import chunks, montecarlo
+from robust_ascent.studies.chunks import RUN_FILE
+from robust_ascent.studies.montecarlo import run_montecarlo
 
 SOURCE = str(Path(robust_ascent.__file__).parents[1])
 CHUNKS = 16
@@ -132,7 +133,7 @@ def test_a_full_disk_loses_one_chunk_at_most_and_names_the_file(whole, tmp_path,
             raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
         real(handle, **arrays)
 
-    monkeypatch.setattr(montecarlo.np, "savez", full_disk)
+    monkeypatch.setattr(chunks.np, "savez", full_disk)
     capsys.readouterr()
     assert main([*RUN, "--out", str(out)]) == 2
     line = _one_error_line(capsys, "No space left on device", "chunk-000002400.npz",
@@ -142,7 +143,7 @@ def test_a_full_disk_loses_one_chunk_at_most_and_names_the_file(whole, tmp_path,
     assert [p.name for p in _chunk_files(out)] == [
         f"chunk-{a:09d}.npz" for a in (0, 800, 1600)]
     assert not list((out / PARTIAL).glob(".chunk-*"))
-    monkeypatch.setattr(montecarlo.np, "savez", real)
+    monkeypatch.setattr(chunks.np, "savez", real)
     assert main(["montecarlo", "--resume", str(out), "--no-progress", "--json"]) == 0
     _same_results(whole, out)
 

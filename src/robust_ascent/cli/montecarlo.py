@@ -1,7 +1,7 @@
 """``ascent montecarlo``.
 
 With --out, each finished chunk is kept in ``DIR/.ascent-partial`` until the results are
-written (studies.montecarlo.ChunkStore); ``--resume DIR`` goes on with a run stopped by
+written (studies.chunks.ChunkStore); ``--resume DIR`` goes on with a run stopped by
 Ctrl-C, a kill or a full disk, flying only the chunks missing there, with the settings stored
 there. The results are those of an uninterrupted run, bit for bit.
 """
@@ -24,14 +24,8 @@ from robust_ascent.errors import ConfigError
 from robust_ascent.optimize import load_study
 from robust_ascent.report.montecarlo import write_montecarlo_outputs
 from robust_ascent.report.output import PARTIAL, OutputFolder
-from robust_ascent.studies.montecarlo import (
-    RUN_FILE,
-    ChunkStore,
-    ChunkWriteError,
-    drawn_histories,
-    run_montecarlo,
-    stored_run,
-)
+from robust_ascent.studies.chunks import RUN_FILE, ChunkStore, ChunkWriteError, stored_run
+from robust_ascent.studies.montecarlo import drawn_histories, run_montecarlo
 
 OVERWRITE_MARK = "overwrite"
 """A file in the partial folder: the run was started with --overwrite (its resume replaces

@@ -20,7 +20,7 @@ from robust_ascent.config.io import describe_validation_error
 from robust_ascent.errors import ConfigError
 from robust_ascent.guidance import law_named
 from robust_ascent.optimize import load_study, optimize
-from robust_ascent.optimize.run import (
+from robust_ascent.optimize.checkpoint import (
     CHECKPOINT,
     CHECKPOINT_ARRAYS,
     OLD_CHECKPOINT,

@@ -1,46 +1,39 @@
 """Monte Carlo dispersion analysis (the paper's Fig. 4): fly one design under N samples of
 the uncertainty model, and summarise the terminal states (eq. 13-14 and more).
 
-A run given a ``keep`` folder stores each chunk as it finishes (ChunkStore: one ``.npz`` of
-plain arrays a chunk, written atomically, and ``run.json`` naming the run), so that a run cut
-short by Ctrl-C, a kill or a full disk loses at most the chunks in flight; the same run given
-the same folder again flies only the chunks missing there. A chunk's samples are drawn from
-the seed and the chunk's place alone, so a resumed run gives the numbers of an uninterrupted
-one, bit for bit.
+A run given a ``keep`` folder stores each chunk as it finishes (studies.chunks.ChunkStore:
+one ``.npz`` of plain arrays a chunk, written atomically, and ``run.json`` naming the run),
+so that a run cut short by Ctrl-C, a kill or a full disk loses at most the chunks in flight;
+the same run given the same folder again flies only the chunks missing there. A chunk's
+samples are drawn from the seed and the chunk's place alone, so a resumed run gives the
+numbers of an uninterrupted one, bit for bit.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import hashlib
-import json
 import math
-import os
-import shutil
 import time
 from collections import deque
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field
-from importlib import metadata
 from pathlib import Path
 from typing import Any
 
 import numpy as np
-from pydantic import ValidationError
 from scipy import stats
 
-from robust_ascent.config import config_to_toml, parse_config
 from robust_ascent.config.models import Config, Tolerances
 from robust_ascent.data.aero_tables import AeroTable, load_aero_table
-from robust_ascent.errors import ConfigError, RobustAscentError
+from robust_ascent.errors import ConfigError
 from robust_ascent.executors import make_executor
 from robust_ascent.guidance import GuidanceLaw, law_of
-from robust_ascent.interrupts import sigint_deferred
 from robust_ascent.jsonable import strict_json
 from robust_ascent.physics.flight import Status
 from robust_ascent.physics.state import ALTITUDE, MASS
 from robust_ascent.plan import compile_plan, run_kernel
 from robust_ascent.simulate import SimulationResult, TrajectoryHistory, simulate, terminal_result
+from robust_ascent.studies.chunks import Chunk, ChunkStore, run_identity
 from robust_ascent.studies.reliability import (
     DEFAULT_CONFIDENCE,
     DEFAULT_PROBABILITY,
@@ -57,11 +50,6 @@ STOP_CHECK_EVERY = 1000
 PERCENTILES = (5, 50, 95)
 MAX_DRAWN_TRAJECTORIES = 200
 """Sample trajectories a dispersion figure draws at most (the paper's Figures 6-9)."""
-RUN_FILE = "run.json"
-"""The manifest of a folder of kept chunks: the run's identity and settings."""
-CHUNK_FORMAT = 1
-CHUNK_ARRAYS = ("final", "final_time", "status", "propellant_left_kg")
-"""The arrays of a kept chunk, in the order fly_samples returns them."""
 
 
 @dataclass(frozen=True)
@@ -137,195 +125,6 @@ def fly_samples(config: Config, design: tuple[float, ...], factors: np.ndarray,
     return (out.final, out.final_time, out.status,
             plan.propellant_left_kg(out.final_time, out.final[:, MASS]))
 
-
-Chunk = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
-
-
-class ChunkWriteError(RobustAscentError):
-    """A finished chunk could not be stored (a full disk, a read-only folder): the chunks
-    stored before it are kept, and the run can go on from them once the cause is gone."""
-
-    def __init__(self, path: Path, reason: str, kept_samples: int, folder: Path) -> None:
-        self.path, self.reason, self.kept_samples, self.folder = path, reason, kept_samples, folder
-        super().__init__(f"cannot write {path} ({reason}): the {kept_samples} samples finished "
-                         f"before it are kept in {folder}; free space, then run again with "
-                         "the same folder to fly only the missing samples")
-
-
-def _sha256(data: bytes) -> str:
-    return hashlib.sha256(data).hexdigest()
-
-
-def _tool_version() -> str:
-    try:
-        return metadata.version("robust-ascent")
-    except metadata.PackageNotFoundError:  # a source tree that was never installed
-        return "unknown"
-
-
-def run_identity(config: Config, design: Sequence[float], aero_table: AeroTable, *,
-                 samples: int, sampler: str, seed: int, chunk_size: int,
-                 stop_ci_width_m: float | None, tolerances: Tolerances, probability: float,
-                 payload_search: bool) -> dict[str, Any]:
-    """Everything that determines a run's numbers, as JSON data: two runs with the same
-    identity fly the same chunks and summarise them the same way."""
-    table = b"".join(np.ascontiguousarray(a, dtype=np.float64).tobytes()
-                     for a in (aero_table.mach, aero_table.alpha_deg, aero_table.cd,
-                               aero_table.cl))
-    return {
-        "tool": "robust-ascent", "tool_version": _tool_version(), "format": CHUNK_FORMAT,
-        "config_sha256": _sha256(config.model_dump_json().encode()),
-        "aero_table_sha256": _sha256(table),
-        "method": config.numerics.method,
-        "law": law_of(config).name, "design": [float(v) for v in design],
-        "samples": samples, "sampler": sampler, "seed": seed, "chunk_size": chunk_size,
-        "stop_ci_width_m": stop_ci_width_m, "tolerances": tolerances.model_dump(),
-        "probability": probability, "payload_search": payload_search,
-    }
-
-
-@dataclass(frozen=True)
-class StoredRun:
-    """The settings a folder of kept chunks records: ``run_montecarlo(config, **settings,
-    keep=folder)`` goes on with that run."""
-
-    config: Config
-    settings: dict[str, Any]
-    chunks: int  # chunk files found
-
-
-def stored_run(folder: str | Path) -> StoredRun:
-    """Read the run a folder of kept chunks belongs to (its run.json), to go on with it."""
-    folder = Path(folder)
-    path = folder / RUN_FILE
-    try:
-        data = json.loads(path.read_text())
-        identity = data["identity"]
-        config = parse_config(data["config_toml"], source=str(path))
-        settings = {
-            "design": tuple(float(v) for v in identity["design"]),
-            "samples": int(identity["samples"]), "sampler": str(identity["sampler"]),
-            "seed": int(identity["seed"]), "chunk_size": int(identity["chunk_size"]),
-            "stop_ci_width_m": (None if identity["stop_ci_width_m"] is None
-                                else float(identity["stop_ci_width_m"])),
-            "tolerances": Tolerances(**identity["tolerances"]),
-            "probability": float(identity["probability"]),
-            "payload_search": bool(identity["payload_search"]),
-        }
-    except FileNotFoundError:
-        raise ConfigError(f"{folder}: no {RUN_FILE} there: not a folder of kept Monte Carlo "
-                          "chunks") from None
-    except OSError as exc:
-        raise ConfigError(f"{path}: cannot read it ({exc.strerror or exc})") from None
-    except (ValueError, KeyError, TypeError, AttributeError, ValidationError):
-        raise ConfigError(f"{path}: damaged, the run cannot go on from it: start it "
-                          "again") from None
-    return StoredRun(config, settings, len(list(folder.glob("chunk-*.npz"))))
-
-
-class ChunkStore:
-    """Finished chunks of one run in a folder: ``run.json`` (the run's identity and its
-    configuration as TOML) and ``chunk-<first sample>.npz`` per chunk, plain arrays only
-    (read with allow_pickle=False: loading one runs no code).
-
-    Each file is written to a temporary name and renamed into place, so a file that exists
-    is whole; a chunk whose file does not match the run (wrong size, another run's) is
-    flown again.
-    """
-
-    def __init__(self, folder: str | Path, identity: dict[str, Any], config: Config) -> None:
-        self.folder = Path(folder)
-        self.identity = identity
-        self.config = config
-        self.key = _sha256(json.dumps(identity, sort_keys=True).encode())
-        self.kept_samples = 0
-
-    def open(self, spans: Sequence[tuple[int, int]]) -> dict[int, Chunk]:
-        """Check (or record) the run's identity; the chunks already here, by first sample."""
-        path = self.folder / RUN_FILE
-        try:
-            self.folder.mkdir(parents=True, exist_ok=True)
-            if path.exists():
-                self._check(path)
-            else:
-                self._write(path, lambda handle: handle.write(json.dumps(
-                    {"identity": self.identity, "identity_sha256": self.key,
-                     "config_toml": config_to_toml(self.config)}, indent=1).encode() + b"\n"))
-        except OSError as exc:
-            raise ChunkWriteError(Path(exc.filename or path), exc.strerror or str(exc),
-                                  0, self.folder) from None
-        for stray in self.folder.glob(".chunk-*"):  # a write cut short by a kill
-            stray.unlink(missing_ok=True)
-        found = {}
-        for a, b in spans:
-            chunk = self._load(a, b)
-            if chunk is not None:
-                found[a] = chunk
-                self.kept_samples += b - a
-        return found
-
-    def _check(self, path: Path) -> None:
-        try:
-            theirs = json.loads(path.read_text())["identity"]
-        except (OSError, ValueError, KeyError, TypeError):
-            raise ConfigError(f"{path}: damaged: remove {self.folder} to start the run "
-                              "afresh") from None
-        if theirs == self.identity:
-            return
-        if not isinstance(theirs, dict):
-            raise ConfigError(f"{path}: damaged: remove {self.folder} to start the run "
-                              "afresh")
-        key = next(k for k in sorted(set(theirs) | set(self.identity))
-                   if theirs.get(k) != self.identity.get(k))
-        raise ConfigError(f"{self.folder}: holds the chunks of another run ({key} "
-                          f"{theirs.get(key)!r} there, {self.identity.get(key)!r} in this "
-                          "one): go on with that run's own settings, or use another folder")
-
-    def _name(self, a: int) -> Path:
-        return self.folder / f"chunk-{a:09d}.npz"
-
-    def _load(self, a: int, b: int) -> Chunk | None:
-        try:
-            with np.load(self._name(a), allow_pickle=False) as data:
-                if str(data["run"]) != self.key:
-                    return None
-                chunk = tuple(np.array(data[name]) for name in CHUNK_ARRAYS)
-        except (OSError, ValueError, KeyError, EOFError):
-            return None  # missing or unreadable: fly it again
-        final, final_time, status, left = chunk
-        n = b - a
-        if (final.shape != (n, 7) or any(x.shape != (n,) for x in chunk[1:])
-                or final.dtype.kind != "f" or status.dtype.kind not in "iu"):
-            return None
-        return final, final_time, status, left
-
-    def save(self, a: int, chunk: Chunk) -> None:
-        """Store the chunk that starts at sample ``a`` (whole, or not at all)."""
-        path = self._name(a)
-        arrays = {"run": np.array(self.key), **dict(zip(CHUNK_ARRAYS, chunk, strict=True))}
-        try:
-            self._write(path, lambda handle: np.savez(handle, **arrays))  # type: ignore[arg-type]
-        except OSError as exc:
-            raise ChunkWriteError(path, exc.strerror or str(exc), self.kept_samples,
-                                  self.folder) from None
-        self.kept_samples += len(chunk[2])
-
-    def _write(self, path: Path, write: Callable[[Any], Any]) -> None:
-        # a Ctrl-C waits until the file is whole and in place: the chunks reported kept are
-        temporary = path.with_name(f".chunk-{os.getpid()}-{path.name}.partial")
-        with sigint_deferred():
-            try:
-                with temporary.open("wb") as handle:
-                    write(handle)
-                    handle.flush()
-                    os.fsync(handle.fileno())
-                os.replace(temporary, path)
-            finally:
-                temporary.unlink(missing_ok=True)
-
-    def remove(self) -> None:
-        """Remove the folder and its chunks (once the run's results are written)."""
-        shutil.rmtree(self.folder, ignore_errors=True)
 
 
 class FlownChunks:
