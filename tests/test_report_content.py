@@ -460,7 +460,8 @@ def test_tables_are_readable_and_state_the_sign_of_a_miss(quick):
     assert "|:---|---:|" in table3  # labels left, numbers right
     labels = [line.split(" | ")[0].lstrip("| ") for line in table3.splitlines()
               if line.startswith("| ") and not line.startswith("| quantity")]
-    assert all("(" in label for label in labels if label != "feasible"), labels  # units
+    assert all("(" in label for label in labels), labels  # units, or the tolerances judged by
+    assert "| reached the target (within 1000 m, 10 m/s, 0.1 deg) |" in table3
     page = quick.text("report.html")
     assert "name='viewport' content='width=device-width, initial-scale=1'" in page
     assert ".table-scroll{overflow-x:auto" in page

@@ -11,7 +11,7 @@ import json
 from pathlib import Path
 from typing import Any
 
-from robust_ascent.config.models import Config
+from robust_ascent.config.models import Config, Tolerances
 from robust_ascent.studies.phrasing import km_text, number_text
 from robust_ascent.studies.reliability import DEFAULT_PROBABILITY
 from robust_ascent.studies.results import Reproduction
@@ -25,7 +25,15 @@ def mean_dev_label(config: Config) -> str:
     return f"mean abs(h_f - {km_text(config)}) (km)"
 
 
-def table_columns(config: Config) -> list[tuple[str, str, str | None, str]]:
+def reached_label(tolerances: Tolerances) -> str:
+    """The label of the row that says whether a design reached the target, with the
+    tolerances it was judged by."""
+    return (f"reached the target (within {tolerances.altitude_m:g} m, "
+            f"{tolerances.speed_mps:g} m/s, {tolerances.flight_path_angle_deg:g} deg)")
+
+
+def table_columns(config: Config, tolerances: Tolerances
+                  ) -> list[tuple[str, str, str | None, str]]:
     """Rows of Table 3: label (with its unit), key, the paper's key, format."""
     return [
         ("t1 (s)", "t1_s", "paper_t1_s", ".2f"),
@@ -39,18 +47,19 @@ def table_columns(config: Config) -> list[tuple[str, str, str | None, str]]:
         (mean_dev_label(config), "mean_abs_altitude_dev_km", "paper_mean_abs_altitude_dev_km",
          ".2f"),
         ("sigma(V_f) (m/s)", "speed_std_mps", None, ".1f"),
-        ("feasible", "feasible", None, ""),
+        (reached_label(tolerances), "feasible", None, ""),
     ]
 
 
-def table3_markdown(rows: list[dict[str, Any]], config: Config, aligned: bool = False) -> str:
+def table3_markdown(rows: list[dict[str, Any]], config: Config, tolerances: Tolerances,
+                    aligned: bool = False) -> str:
     """Table 3 as Markdown; ``aligned`` left-aligns the labels and right-aligns the numbers
     (the report's copy; table3.md keeps the plain rule)."""
     head = "| quantity (unit) | " if aligned else "| quantity | "
     head += " | ".join(f"{r['design']} (this run) | {r['design']} (paper)" for r in rows) + " |"
     rule = ("|:---|" + "---:|---:|" * len(rows)) if aligned else ("|---|" + "---|---|" * len(rows))
     lines = [head, rule]
-    for label, key, paper_key, fmt in table_columns(config):
+    for label, key, paper_key, fmt in table_columns(config, tolerances):
         cells = []
         for r in rows:
             value = r[key]
@@ -62,7 +71,8 @@ def table3_markdown(rows: list[dict[str, Any]], config: Config, aligned: bool = 
     return "\n".join(lines)
 
 
-def paper_design_markdown(rows: list[dict[str, Any]], config: Config) -> str:
+def paper_design_markdown(rows: list[dict[str, Any]], config: Config,
+                          tolerances: Tolerances) -> str:
     """The paper's designs flown on this model: one column per design."""
     head = "| quantity (unit) | " + " | ".join(
         f"paper's {r['design']} design" for r in rows) + " |"
@@ -84,7 +94,7 @@ def paper_design_markdown(rows: list[dict[str, Any]], config: Config) -> str:
          lambda r: "—" if r["paper_mean_abs_altitude_dev_km"] is None
          else f"about {r['paper_mean_abs_altitude_dev_km']:g}"),
         ("sigma(V_f) (m/s)", lambda r: number_text(r["speed_std_mps"], ".1f")),
-        ("feasible", lambda r: "yes" if r["feasible"] else "no"),
+        (reached_label(tolerances), lambda r: "yes" if r["feasible"] else "no"),
     ]
     for label, cell in entries:
         lines.append(f"| {label} | " + " | ".join(cell(r) for r in rows) + " |")
@@ -139,6 +149,7 @@ def write_tables(rep: Reproduction, folder: Path) -> None:
             writer = csv.DictWriter(handle, fieldnames=list(flat[0]))
             writer.writeheader()
             writer.writerows(flat)
-    _write_rows(rep.table3, folder, "table3", table3_markdown(rep.table3, rep.config))
+    tolerances = rep.study.constraints.tolerances
+    _write_rows(rep.table3, folder, "table3", table3_markdown(rep.table3, rep.config, tolerances))
     _write_rows(rep.paper_table, folder, PAPER_DESIGN_TABLE,
-                paper_design_markdown(rep.paper_table, rep.config))
+                paper_design_markdown(rep.paper_table, rep.config, tolerances))
