@@ -206,6 +206,27 @@ def test_closed_loop_kernel_agrees_with_the_reference(reachable):
     assert np.all(np.abs(fast.mass_kg - slow.mass_kg) < 20.0)
 
 
+def test_guidance_reports_its_cycles(config, reachable):
+    """Each guided flight says what its cycles did: on a target inside the envelope every
+    cycle converges and none is clipped; 300 km at 6000 m/s (issue 17's chattering case:
+    Newton used all its iterations every cycle, the pitch alternating 90 / 54 deg) shows
+    unconverged and clipped cycles, and misses the target's flight-path angle. Open-loop
+    laws report no guidance."""
+    inside = simulate(reachable, CL_DESIGNS)
+    assert inside.guidance is not None
+    assert np.all(inside.guidance.cycles > 50)  # a 2 s cycle over some 200 s of guided flight
+    assert np.all(inside.guidance.clipped_cycles == 0)
+    assert np.all(inside.guidance.unconverged_cycles == 0)
+    assert inside.summary(0)["guidance"]["unconverged_cycles"] == 0
+    edge = simulate(_with(config, law="closed-loop", speed=6000.0, altitude=300e3),
+                    CL_DESIGNS[:1])
+    assert edge.guidance is not None
+    assert edge.guidance.unconverged_cycles[0] > 0 and edge.guidance.clipped_cycles[0] > 0
+    assert not edge.reached()[0]
+    assert simulate(config, [[153.54, 365.49, 25.34]]).guidance is None
+    assert "guidance" not in simulate(config, [[153.54, 365.49, 25.34]]).summary(0)
+
+
 def test_closed_loop_out_of_reach_is_depleted(config):
     cfg = _with(config, law="closed-loop", speed=8000.0)
     for result in (simulate(cfg, CL_DESIGNS[:1]), simulate_reference(cfg, CL_DESIGNS[:1])):

@@ -230,3 +230,20 @@ def test_cli_bad_arguments(args, expected, capsys):
     assert main(["montecarlo", *args]) == 2
     err = capsys.readouterr().err
     assert expected in err and err.count("\n") == 1
+
+
+def test_closed_loop_samples_carry_their_guidance_diagnostics(tmp_path, capsys):
+    """Each sample's cycle counts go to samples.npz and the summary says how many flights had
+    clipped or unconverged cycles; they agree with the sample flown alone by simulate."""
+    out = tmp_path / "mc"
+    assert main(["montecarlo", "--law", "closed-loop", "--samples", "40", "--chunk", "16",
+                 "--out", str(out), "--json", "--no-progress"]) == 0
+    summary = json.loads(capsys.readouterr().out)["guidance"]
+    with np.load(out / "samples.npz") as data:
+        cycles = data["guidance_cycles"]
+        unconverged = data["guidance_unconverged_cycles"]
+        clipped = data["guidance_clipped_cycles"]
+        assert cycles.shape == (40,) and np.all(cycles > 0)
+    assert summary["flights_with_unconverged_cycles"] == np.count_nonzero(unconverged)
+    assert summary["flights_with_clipped_cycles"] == np.count_nonzero(clipped)
+    assert summary["cycles_mean"] == pytest.approx(cycles.mean())

@@ -12,6 +12,7 @@ from robust_ascent.cli import main
 from robust_ascent.config import with_law
 from robust_ascent.config.models import Tolerances
 from robust_ascent.errors import ConfigError
+from robust_ascent.studies.montecarlo import run_montecarlo
 from robust_ascent.studies.reliability import (
     payload_capability,
     reserve_statistics,
@@ -110,6 +111,19 @@ def test_montecarlo_json_has_reserve_and_capability(capsys):
     assert data["payload_capability_kg"] == data["payload_capability"]["payload_kg"]
     assert data["payload_capability"]["success_fraction"] >= 0.9
     assert data["samples_for_confidence"]["samples_with_no_failure"] == 22
+
+
+def test_empty_fraction_counts_the_flights_that_ran_dry(config):
+    """A depleted flight keeps about 1e-10 kg of rounding in its mass bookkeeping; counted as
+    a reserve, it made empty_fraction 0.24 where half the flights ran dry. Propellant left
+    below plan.RESIDUAL_FRACTION of the final mass is none: the fraction equals the share of
+    depleted flights, and no depleted flight reports any propellant."""
+    mc = run_montecarlo(with_law(config, "closed-loop"), (153.55, 27.06), samples=200, seed=0)
+    depleted = mc.result.depleted
+    assert 0.2 < depleted.mean() < 0.8  # the test needs both kinds of flight
+    left = mc.summary["reserve"]
+    assert left["empty_fraction"] == pytest.approx(depleted.mean(), abs=1e-12)
+    assert np.all(mc.propellant_left_kg[depleted] == 0.0)
 
 
 def test_a_bad_probability_is_one_line(capsys):

@@ -11,7 +11,7 @@ from robust_ascent.config import with_law
 from robust_ascent.config.models import Config, Target, Tolerances
 from robust_ascent.guidance import PAPER_PITCH_PROGRAM, GuidanceLaw
 from robust_ascent.jsonable import json_float
-from robust_ascent.physics import flight
+from robust_ascent.physics import flight, peg
 from robust_ascent.physics.orbit import cartesian_state, inertial_velocity, orbit_elements
 from robust_ascent.physics.state import MASS
 from robust_ascent.plan import ElementArrays, FlightPlan, compile_plan, run_kernel
@@ -48,6 +48,43 @@ class TrajectoryHistory:
 
 
 @dataclass(frozen=True)
+class GuidanceDiagnostics:
+    """What a guided law's cycles did, per trajectory (N,): cycles solved, cycles whose
+    command asked for more than straight-up thrust and was clipped, cycles whose time-to-go
+    iteration ended unconverged (its command flown all the same), and the iterations of the
+    last cycle."""
+
+    cycles: np.ndarray
+    clipped_cycles: np.ndarray
+    unconverged_cycles: np.ndarray
+    last_iterations: np.ndarray
+
+    NAMES = ("cycles", "clipped_cycles", "unconverged_cycles", "last_iterations")
+
+    @classmethod
+    def from_state(cls, gstate: np.ndarray) -> GuidanceDiagnostics:
+        """From the kernel's final guidance states (N, physics.peg.GS_SIZE)."""
+        return cls.from_columns(gstate[:, [peg.GS_CYCLES, peg.GS_SATURATED, peg.GS_UNCONVERGED,
+                                           peg.GS_ITERATIONS]])
+
+    @classmethod
+    def from_columns(cls, columns: np.ndarray) -> GuidanceDiagnostics:
+        """From an (N, 4) array of the NAMES columns (``columns()``)."""
+        c = np.asarray(columns).astype(np.int64)
+        return cls(c[:, 0], c[:, 1], c[:, 2], c[:, 3])
+
+    def columns(self) -> np.ndarray:
+        """(N, 4) int64: the NAMES columns."""
+        return np.column_stack([self.cycles, self.clipped_cycles, self.unconverged_cycles,
+                                self.last_iterations])
+
+    def summary(self, i: int) -> dict[str, int]:
+        return {"cycles": int(self.cycles[i]), "clipped_cycles": int(self.clipped_cycles[i]),
+                "unconverged_cycles": int(self.unconverged_cycles[i]),
+                "last_iterations": int(self.last_iterations[i])}
+
+
+@dataclass(frozen=True)
 class SimulationResult:
     """Terminal states of N trajectories (arrays of shape (N,)), and histories if asked.
 
@@ -81,6 +118,7 @@ class SimulationResult:
     propellant_left_kg: np.ndarray | None = None  # aboard at the end of flight
     target: Target | None = None
     tolerances: Tolerances = field(default_factory=Tolerances)
+    guidance: GuidanceDiagnostics | None = None  # a guided law's cycles, per trajectory
 
     @property
     def size(self) -> int:
@@ -179,6 +217,8 @@ class SimulationResult:
                 key: json_float(value) for key, value in zip(
                     ("altitude_m", "speed_mps", "flight_path_angle_deg"), misses, strict=True)}
             summary["tolerances"] = self.tolerances.model_dump()
+        if self.guidance is not None:
+            summary["guidance"] = self.guidance.summary(i)
         return {**summary, "final": final, "orbit": orbit}
 
 
@@ -225,7 +265,9 @@ def fly(
     left = plan.propellant_left_kg(out.final_time, out.final[:, MASS])
     return terminal_result(plan.designs, out.final, out.final_time, out.status, config,
                            histories, law=plan.law, propellant_left_kg=left,
-                           tolerances=tolerances)
+                           tolerances=tolerances,
+                           guidance=(GuidanceDiagnostics.from_state(out.gstate)
+                                     if plan.law.closed_loop else None))
 
 
 def terminal_result(
@@ -238,6 +280,7 @@ def terminal_result(
     law: GuidanceLaw = PAPER_PITCH_PROGRAM,
     propellant_left_kg: np.ndarray | None = None,
     tolerances: Tolerances | None = None,
+    guidance: GuidanceDiagnostics | None = None,
 ) -> SimulationResult:
     """Derive inertial speed, flight-path angle, heading and orbit from final states (N, 7);
     the result carries ``config.target`` and the ``tolerances`` (default the paper's)."""
@@ -273,4 +316,5 @@ def terminal_result(
         propellant_left_kg=propellant_left_kg,
         target=config.target,
         tolerances=tolerances if tolerances is not None else Tolerances(),
+        guidance=guidance,
     )

@@ -205,6 +205,13 @@ def _print_montecarlo(summary: dict[str, Any]) -> None:
                       f"{p:.3%}: {reserve['fpr_kg']:,.0f} kg"
                       + (f" at least ({reserve['empty_fraction']:.1%} of the flights ran "
                          "dry)" if reserve["fpr_is_lower_bound"] else ""))
+    guidance = summary.get("guidance")
+    if guidance is not None:
+        console.print(f"guidance: {guidance['cycles_mean']:.0f} cycles a flight on average; "
+                      f"{guidance['flights_with_clipped_cycles']} flights with clipped cycles "
+                      f"(at most {guidance['clipped_cycles_max']}), "
+                      f"{guidance['flights_with_unconverged_cycles']} with unconverged "
+                      f"time-to-go (at most {guidance['unconverged_cycles_max']})")
     needed = summary["samples_for_confidence"]
     console.print(f"samples that show {needed['probability']:.3%} at "
                   f"{needed['confidence']:.0%} confidence with no failure: "

@@ -153,7 +153,20 @@ def _print_summary(summary: dict, cfg) -> None:
     row("apogee altitude (km)", orbit["apogee_altitude_km"], ".2f")
     row("eccentricity", orbit["eccentricity"], ".5f")
     row("inclination (deg)", orbit["inclination_deg"], ".3f")
-    Console(highlight=False).print(table)
+    console = Console(highlight=False)
+    console.print(table)
+    if "guidance" in summary:
+        console.print(guidance_line(summary["guidance"]))
+
+
+def guidance_line(diagnostics: dict) -> str:
+    """What the guidance cycles did, and a warning where some were clipped or unconverged."""
+    text = (f"guidance: {diagnostics['cycles']} cycles solved, "
+            f"{diagnostics['clipped_cycles']} clipped (more than straight-up thrust asked), "
+            f"{diagnostics['unconverged_cycles']} with time-to-go unconverged")
+    if diagnostics["clipped_cycles"] or diagnostics["unconverged_cycles"]:
+        text += ": the commands of those cycles were flown as the best at hand"
+    return text
 
 
 def verdict_line(summary: dict) -> str:

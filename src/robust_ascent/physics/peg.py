@@ -58,7 +58,9 @@ GS_FROZEN = 5  # 1 once within the terminal freeze
 GS_NEXT = 6  # time of the next cycle
 GS_ITERATIONS = 7  # Newton iterations of the last cycle (diagnostics)
 GS_SATURATED = 8  # cycles whose command asked for |sin(theta)| > 1 (clipped to +-90 deg)
-GS_SIZE = 9
+GS_UNCONVERGED = 9  # cycles whose time-to-go iteration ended before TGO_TOLERANCE_S
+GS_CYCLES = 10  # cycles solved (the terminal freeze's excepted)
+GS_SIZE = 11
 GS_COMMAND_SIZE = GS_ACTIVE + 1
 """The leading entries of the state that the pitch command reads (physics.guidance)."""
 
@@ -258,6 +260,7 @@ def update(t_s, s, params, gstate, accel_now, guide, planet):
     fr0 = np.nan
     frdot = np.nan
     used = 0
+    converged = False
     for _ in range(iterations):
         n = _phases(t_s, tgo, accel_now, guide)
         if n == 0 or not tgo > 0.0:
@@ -283,3 +286,6 @@ def update(t_s, s, params, gstate, accel_now, guide, planet):
     gstate[GS_TGO] = tgo
     gstate[GS_ACTIVE] = 1.0
     gstate[GS_ITERATIONS] = used
+    gstate[GS_CYCLES] += 1.0
+    if not converged:  # the command is flown all the same: counted, for the diagnostics
+        gstate[GS_UNCONVERGED] += 1.0

@@ -60,6 +60,9 @@ def write_montecarlo_outputs(mc: MonteCarloResult, config: Config, folder: Path,
     tolerances = Tolerances(**mc.summary["success"]["tolerances"])
     arrays["success"] = result.reached(config.target, tolerances)  # ok and within the tolerances
     arrays.update(reached_arrays(mc, config, tolerances))
+    if result.guidance is not None:  # per sample: what its guidance cycles did
+        arrays.update({f"guidance_{name}": column for name, column in zip(
+            result.guidance.NAMES, result.guidance.columns().T, strict=True)})
     save_npz(folder / "samples.npz", arrays)  # the same run gives the same bytes
     with naming(folder / "summary.json"):
         (folder / "summary.json").write_text(json.dumps(mc.summary, indent=2) + "\n")

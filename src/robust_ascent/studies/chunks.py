@@ -27,12 +27,14 @@ from robust_ascent.interrupts import sigint_deferred
 
 RUN_FILE = "run.json"
 """The manifest of a folder of kept chunks: the run's identity and settings."""
-CHUNK_FORMAT = 1
-CHUNK_ARRAYS = ("final", "final_time", "status", "propellant_left_kg")
+CHUNK_FORMAT = 2  # 2: with the guidance diagnostics
+CHUNK_ARRAYS = ("final", "final_time", "status", "propellant_left_kg", "guidance")
 """The arrays of a kept chunk, in the order fly_samples returns them."""
 
-Chunk = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
-"""Final states (n, 7), final times, status codes and propellant left of n samples."""
+Chunk = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]
+"""Final states (n, 7), final times, status codes, propellant left and the guidance
+diagnostics (n, 4: simulate.GuidanceDiagnostics.columns, zeros for an open-loop law) of n
+samples."""
 
 
 class ChunkWriteError(RobustAscentError):
@@ -186,12 +188,13 @@ class ChunkStore:
                 chunk = tuple(np.array(data[name]) for name in CHUNK_ARRAYS)
         except (OSError, ValueError, KeyError, EOFError):
             return None  # missing or unreadable: fly it again
-        final, final_time, status, left = chunk
+        final, final_time, status, left, guidance = chunk
         n = b - a
-        if (final.shape != (n, 7) or any(x.shape != (n,) for x in chunk[1:])
-                or final.dtype.kind != "f" or status.dtype.kind not in "iu"):
+        if (final.shape != (n, 7) or any(x.shape != (n,) for x in (final_time, status, left))
+                or guidance.shape != (n, 4) or final.dtype.kind != "f"
+                or status.dtype.kind not in "iu" or guidance.dtype.kind not in "iu"):
             return None
-        return final, final_time, status, left
+        return final, final_time, status, left, guidance
 
     def save(self, a: int, chunk: Chunk) -> None:
         """Store the chunk that starts at sample ``a`` (whole, or not at all)."""

@@ -32,7 +32,13 @@ from robust_ascent.jsonable import strict_json
 from robust_ascent.physics.flight import Status
 from robust_ascent.physics.state import ALTITUDE, MASS
 from robust_ascent.plan import compile_plan, run_kernel
-from robust_ascent.simulate import SimulationResult, TrajectoryHistory, simulate, terminal_result
+from robust_ascent.simulate import (
+    GuidanceDiagnostics,
+    SimulationResult,
+    TrajectoryHistory,
+    simulate,
+    terminal_result,
+)
 from robust_ascent.studies.chunks import Chunk, ChunkStore, run_identity
 from robust_ascent.studies.reliability import (
     DEFAULT_CONFIDENCE,
@@ -110,9 +116,9 @@ def drawn_histories(mc: MonteCarloResult, config: Config,
 
 def fly_samples(config: Config, design: tuple[float, ...], factors: np.ndarray,
                 aero_table: AeroTable, *, threads: int | None = None,
-                ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+                ) -> Chunk:
     """Fly one chunk of samples: (final states (n, 7), final times, status codes, propellant
-    left aboard).
+    left aboard, guidance diagnostics (n, 4), see studies.chunks.Chunk).
 
     A top-level function so that worker processes and Dask workers can run it. It receives the
     chunk's factors and the aerodynamic table itself, so a remote worker needs no files.
@@ -123,7 +129,8 @@ def fly_samples(config: Config, design: tuple[float, ...], factors: np.ndarray,
                         aero_table=aero_table)
     out = run_kernel(plan, threads=threads)
     return (out.final, out.final_time, out.status,
-            plan.propellant_left_kg(out.final_time, out.final[:, MASS]))
+            plan.propellant_left_kg(out.final_time, out.final[:, MASS]),
+            GuidanceDiagnostics.from_state(out.gstate).columns())
 
 
 
@@ -149,11 +156,13 @@ class FlownChunks:
 
     def result(self, config: Config, law: GuidanceLaw, design: Sequence[float],
                n: int | None = None) -> tuple[SimulationResult, np.ndarray]:
-        """The terminal result of the first n samples (all by default) and their propellant
-        left aboard."""
-        final, final_time, status, left = (self._joined(k, n) for k in range(4))
+        """The terminal result of the first n samples (all by default), with a guided law's
+        cycle diagnostics, and their propellant left aboard."""
+        final, final_time, status, left, guidance = (self._joined(k, n) for k in range(5))
         designs = np.repeat(law.as_designs(design), len(status), axis=0)
-        return terminal_result(designs, final, final_time, status, config, law=law), left
+        diagnostics = GuidanceDiagnostics.from_columns(guidance) if law.closed_loop else None
+        return terminal_result(designs, final, final_time, status, config, law=law,
+                               guidance=diagnostics), left
 
 
 def stop_checkpoints(samples: int) -> list[int]:
@@ -428,5 +437,20 @@ def summarize(mc: MonteCarloResult, config: Config,
     if mc.propellant_left_kg is not None:
         summary["reached"]["propellant_left_kg"] = describe(mc.propellant_left_kg[reached],
                                                             None)
+    if mc.result.guidance is not None:
+        summary["guidance"] = guidance_summary(mc.result.guidance)
     return strict_json(summary)
+
+
+def guidance_summary(diagnostics: GuidanceDiagnostics) -> dict[str, Any]:
+    """How the guidance cycles went over the samples: how many flights had a clipped or an
+    unconverged cycle, and the cycles' counts."""
+    return {
+        "flights_with_clipped_cycles": int(np.count_nonzero(diagnostics.clipped_cycles)),
+        "flights_with_unconverged_cycles": int(np.count_nonzero(
+            diagnostics.unconverged_cycles)),
+        "cycles_mean": float(np.mean(diagnostics.cycles)) if diagnostics.cycles.size else None,
+        "clipped_cycles_max": int(np.max(diagnostics.clipped_cycles, initial=0)),
+        "unconverged_cycles_max": int(np.max(diagnostics.unconverged_cycles, initial=0)),
+    }
 
