@@ -158,7 +158,10 @@ def test_ctrl_c_at_start_up(delay_s: float, tmp_path: Path) -> None:
     """Ctrl-C while the interpreter loads its site, the command loads (numpy, numba, ...),
     the configuration is read or the kernels compile: wherever it lands, one line and 130,
     and nothing in --out or the working directory."""
-    run = Ascent([*LONG_RUN, "--no-progress", "--out", "out"], cwd=tmp_path, script=True)
+    # chunks of 1e6 samples (50 s each here, seconds on many cores): none finishes in 2 s, so there
+    # is nothing to keep for a resume and nothing may be left behind
+    run = Ascent([*LONG_RUN, "--chunk", "1000000", "--no-progress", "--out", "out"],
+                 cwd=tmp_path, script=True)
     _interpreter_takes_sigint(run.pid)  # the interpreter's own first instant is not ours
     time.sleep(delay_s)  # a start time, not a wait: where start-up is by then does not matter
     _interrupt_and_check(run, [])
