@@ -208,23 +208,36 @@ def test_closed_loop_kernel_agrees_with_the_reference(reachable):
 
 def test_guidance_reports_its_cycles(config, reachable):
     """Each guided flight says what its cycles did: on a target inside the envelope every
-    cycle converges and none is clipped; 300 km at 6000 m/s (issue 17's chattering case:
-    Newton used all its iterations every cycle, the pitch alternating 90 / 54 deg) shows
-    unconverged and clipped cycles, and misses the target's flight-path angle. Open-loop
-    laws report no guidance."""
+    cycle converges and none is clipped; 200 km at 3500 m/s (far below orbital speed: the
+    speed cut-off comes while guidance is far from its solution) shows unconverged and
+    clipped cycles and misses the target. Open-loop laws report no guidance."""
     inside = simulate(reachable, CL_DESIGNS)
     assert inside.guidance is not None
     assert np.all(inside.guidance.cycles > 50)  # a 2 s cycle over some 200 s of guided flight
     assert np.all(inside.guidance.clipped_cycles == 0)
     assert np.all(inside.guidance.unconverged_cycles == 0)
     assert inside.summary(0)["guidance"]["unconverged_cycles"] == 0
-    edge = simulate(_with(config, law="closed-loop", speed=6000.0, altitude=300e3),
-                    CL_DESIGNS[:1])
+    edge = simulate(_with(config, law="closed-loop", speed=3500.0), CL_DESIGNS[:1])
     assert edge.guidance is not None
     assert edge.guidance.unconverged_cycles[0] > 0 and edge.guidance.clipped_cycles[0] > 0
     assert not edge.reached()[0]
     assert simulate(config, [[153.54, 365.49, 25.34]]).guidance is None
     assert "guidance" not in simulate(config, [[153.54, 365.49, 25.34]]).summary(0)
+
+
+def test_a_cycling_time_to_go_is_closed_by_its_bracket(config):
+    """300 km at 6000 m/s: Newton's slope leaves out how A and B change with T, and its
+    iterates cycled (283 -> 172 -> 245 -> 170 s) on every one of the 100 cycles, the flight
+    missing by -213 m and +0.96 deg. The trials on either side of the root bracket it, and
+    the Illinois iteration closes the bracket: every cycle converges and the flight reaches
+    the target (measured 0.09 m, 2e-4 deg)."""
+    cfg = _with(config, law="closed-loop", speed=6000.0, altitude=300e3)
+    result = simulate(cfg, CL_DESIGNS[:1])
+    assert result.guidance is not None
+    assert result.guidance.unconverged_cycles[0] == 0
+    assert result.reached()[0]
+    misses = result.target_misses()[0]
+    assert abs(misses[0]) < 1.0 and abs(misses[2]) < 1e-3
 
 
 def test_closed_loop_out_of_reach_is_depleted(config):

@@ -16,7 +16,11 @@ Orbiter/KSP "PEG" tutorials. docs/model.md gives the derivation; in short:
   coefficients are the thrust integrals b_n = int a t^n dt, c_n, summed over the burns);
 - T makes the angular momentum reach the target's: int r a f_h dt = h_T - h, with
   f_h = sqrt(1 - f_r^2), f_r linear between its values now and at T, r a cubic between its
-  values now and at T; solved by Newton's method, starting from the previous cycle's T.
+  values now and at T; solved by Newton's method, starting from the previous cycle's T. Its
+  analytic slope leaves out how A and B change with T, so near the envelope's edges the
+  iterates can cycle; the trials then bracket the root (the residual grows with T), and the
+  Illinois variant of regula falsi closes the bracket (``_bracketed_tgo``). A cycle that
+  converges neither way flies its last iterate and is counted (GS_UNCONVERGED).
 
 The law uses what a flight computer has: position and velocity (navigation), the sensed
 acceleration (thrust and aerodynamic force over mass) and the nominal vehicle data (exhaust
@@ -66,6 +70,9 @@ GS_COMMAND_SIZE = GS_ACTIVE + 1
 
 FIRST_ITERATIONS = 30
 CYCLE_ITERATIONS = 6
+BRACKET_ITERATIONS = 40
+"""Iterations of the safeguarded second phase (``_bracketed_tgo``), run only on a cycle whose
+Newton iterations did not converge."""
 TGO_TOLERANCE_S = 1e-3
 MAX_PHASES = 16
 Guide = namedtuple("Guide", ["end_s", "exhaust_mps", "tau_start_s", "work"])
@@ -203,6 +210,42 @@ def _solve(tgo, n, work, now, aim, mu, accel_now):
     return fr0, frdot, residual, slope
 
 
+@kernel
+def _bracketed_tgo(t_s, lo, r_lo, hi, r_hi, accel_now, guide, now, aim, mu):
+    """The root of the angular-momentum residual R(T) between ``lo`` (R < 0) and ``hi``
+    (R > 0) by the Illinois variant of regula falsi (Dowell and Jarratt, BIT 11, 1971): the
+    secant through the bracket's ends uses R's true change with T, A and B's included,
+    which Newton's analytic slope leaves out. Returns (T, f_r0, f_rdot, converged); T is NaN
+    when a trial cannot be solved."""
+    side = 0
+    fr0 = np.nan
+    frdot = np.nan
+    tgo = np.nan
+    for _ in range(BRACKET_ITERATIONS):
+        tgo = hi - r_hi * (hi - lo) / (r_hi - r_lo)
+        if not (lo < tgo < hi):
+            tgo = 0.5 * (lo + hi)
+        n = _phases(t_s, tgo, accel_now, guide)
+        if n == 0:
+            return np.nan, fr0, frdot, False
+        fr0, frdot, residual, _ = _solve(tgo, n, guide.work, now, aim, mu, accel_now)
+        if not math.isfinite(residual):
+            return np.nan, fr0, frdot, False
+        if residual > 0.0:
+            hi, r_hi = tgo, residual
+            if side == 1:
+                r_lo *= 0.5
+            side = 1
+        else:
+            lo, r_lo = tgo, residual
+            if side == -1:
+                r_hi *= 0.5
+            side = -1
+        if hi - lo < TGO_TOLERANCE_S:
+            return tgo, fr0, frdot, True
+    return tgo, fr0, frdot, False
+
+
 @inline_kernel
 def scratch() -> np.ndarray:
     """Work space of one trajectory's guidance (burn starts, durations, v_e, tau)."""
@@ -261,12 +304,21 @@ def update(t_s, s, params, gstate, accel_now, guide, planet):
     frdot = np.nan
     used = 0
     converged = False
+    # the residual R(T) grows with T: the trials on either side of its root bracket it
+    lo = -1.0
+    r_lo = 0.0
+    hi = -1.0
+    r_hi = 0.0
     for _ in range(iterations):
         n = _phases(t_s, tgo, accel_now, guide)
         if n == 0 or not tgo > 0.0:
             return
         fr0, frdot, residual, slope = _solve(tgo, n, guide.work, now, aim, planet.mu_m3ps2,
                                              accel_now)
+        if residual < 0.0 and (lo < 0.0 or tgo > lo):
+            lo, r_lo = tgo, residual
+        elif residual > 0.0 and (hi < 0.0 or tgo < hi):
+            hi, r_hi = tgo, residual
         step = residual / slope
         new = min(max(tgo - step, 0.5 * tgo), 1.5 * tgo + 1.0)
         used += 1
@@ -274,6 +326,12 @@ def update(t_s, s, params, gstate, accel_now, guide, planet):
         tgo = new
         if converged:
             break
+    if not converged and 0.0 < lo < hi:
+        # Newton cycled (its slope leaves out how A and B change with T): close the bracket
+        found, f0, fdot, closed = _bracketed_tgo(t_s, lo, r_lo, hi, r_hi, accel_now, guide,
+                                                 now, aim, planet.mu_m3ps2)
+        if closed and math.isfinite(f0) and math.isfinite(fdot):
+            tgo, fr0, frdot, converged = found, f0, fdot, True
     if not (math.isfinite(fr0) and math.isfinite(frdot) and math.isfinite(tgo)):
         return
     if abs(fr0) > 1.0:
