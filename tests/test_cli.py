@@ -9,8 +9,8 @@ import sys
 import pytest
 
 from robust_ascent.cli import main
-from robust_ascent.cli.common import number
 from robust_ascent.config import default_config_text, parse_config
+from robust_ascent.studies.phrasing import number_text as number
 
 FINAL_KEYS = {"propellant_left_kg", "time_s", "altitude_m", "speed_mps", "flight_path_angle_deg",
               "inertial_speed_mps", "inertial_flight_path_angle_deg", "heading_deg",

@@ -29,16 +29,9 @@ from robust_ascent.optimize.study import Algorithm, Robust
 from robust_ascent.optimize.template import study_template_text
 from robust_ascent.report.output import LOCK, MANIFEST, STAGING_PREFIX
 
+from conftest import one_error_line as _one_error_line
+
 TINY_OPTIMIZE = ["optimize", "--generations", "2", "--population", "4", "--no-progress"]
-
-
-def _one_error_line(capsys: pytest.CaptureFixture[str], *needles: str) -> str:
-    err = capsys.readouterr().err
-    lines = err.strip().splitlines()
-    assert len(lines) == 1 and lines[0].startswith("error: "), err
-    for needle in needles:
-        assert needle in lines[0], lines[0]
-    return lines[0]
 
 
 # --- --out: refuse to mix runs, replace on --overwrite, say what was written --------------

@@ -25,21 +25,14 @@ from robust_ascent.studies import chunks, montecarlo
 from robust_ascent.studies.chunks import RUN_FILE
 from robust_ascent.studies.montecarlo import run_montecarlo
 
+from conftest import one_error_line as _one_error_line
+
 SOURCE = str(Path(robust_ascent.__file__).parents[1])
 CHUNKS = 16
 RUN = ["montecarlo", "--samples", str(CHUNKS * 800), "--chunk", "800", "--seed", "5",
        "--workers", "1", "--no-progress", "--json"]
 """16 chunks: large enough that waiting for half of them is easy to see, small enough to fly
 in seconds."""
-
-
-def _one_error_line(capsys: pytest.CaptureFixture[str], *needles: str) -> str:
-    err = capsys.readouterr().err
-    lines = err.strip().splitlines()
-    assert len(lines) == 1 and lines[0].startswith("error: "), err
-    for needle in needles:
-        assert needle in lines[0], lines[0]
-    return lines[0]
 
 
 def _chunk_files(out: Path) -> list[Path]:

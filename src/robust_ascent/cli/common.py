@@ -107,11 +107,3 @@ def say_written(out: Any, names: list[str], kept: list[str] | None = None) -> No
     print(printable(f"wrote {len(names)} file{'s' if len(names) != 1 else ''} to {out}: "
                     f"{shown}" + (f"; your files of the same names were kept as "
                                   f"{listing(kept)}" if kept else "")), file=sys.stderr)
-
-
-def number(value: float, fmt: str) -> str:
-    """``value`` formatted, with no negative zero ("-0.000" reads as a miss that is not)."""
-    text = format(value, fmt)
-    if text.startswith("-") and not any(c in "123456789" for c in text):
-        text = format(0.0, fmt)
-    return text

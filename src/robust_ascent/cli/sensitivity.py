@@ -9,9 +9,10 @@ import sys
 from rich.console import Console
 from rich.table import Table
 
-from robust_ascent.cli.common import check_out, config_and_design, number, write_out
+from robust_ascent.cli.common import check_out, config_and_design, write_out
 from robust_ascent.cli.progress import ProgressBar
 from robust_ascent.report.sensitivity import write_sensitivity_outputs
+from robust_ascent.studies.phrasing import number_text
 from robust_ascent.studies.sensitivity import run_sensitivity
 
 
@@ -37,13 +38,15 @@ def cmd_sensitivity(args: argparse.Namespace) -> None:
     for name in result.parameters:
         cells = []
         for data in result.outputs.values():
-            cells.append(f"{number(data['S1'][name], '.3f')}±{data['S1_conf'][name]:.3f} / "
-                         f"{number(data['ST'][name], '.3f')}±{data['ST_conf'][name]:.3f}")
+            cells.append(f"{number_text(data['S1'][name], '.3f')}±{data['S1_conf'][name]:.3f} / "
+                         f"{number_text(data['ST'][name], '.3f')}±{data['ST_conf'][name]:.3f}")
         table.add_row(name, *cells)
     console = Console(width=None if sys.stdout.isatty() else 160, highlight=False)
     console.print(table)
+    warned = False
     for output in result.outputs:
         issues = result.warnings(output)
+        warned = warned or bool(issues)
         if result.dominance_resolved(output):
             console.print(f"{output}: dominated by {result.dominant(output)}")
         else:
@@ -51,7 +54,7 @@ def cmd_sensitivity(args: argparse.Namespace) -> None:
                           "resolved")
         for issue in issues:
             console.print(f"  warning: {issue}")
-    if any(result.warnings(output) for output in result.outputs):
+    if warned:
         console.print(f"indices at N = {result.base_samples} are not reliable: raise "
                       "--samples (the intervals shrink as 1/sqrt(N))")
     if result.failed:

@@ -10,7 +10,7 @@ from pathlib import Path
 from rich.console import Console
 from rich.table import Table
 
-from robust_ascent.cli.common import check_out, config_and_design, number, write_out
+from robust_ascent.cli.common import check_out, config_and_design, write_out
 from robust_ascent.config import default_config_text, load_config
 from robust_ascent.config.io import printable, read_toml
 from robust_ascent.errors import ConfigError, DesignError
@@ -21,6 +21,7 @@ from robust_ascent.physics.flight import STATUS_MESSAGES, Status
 from robust_ascent.plan import compile_plan
 from robust_ascent.report.trajectory import plot_history, write_history_csv
 from robust_ascent.simulate import simulate
+from robust_ascent.studies.phrasing import number_text
 
 
 def cmd_config(args: argparse.Namespace) -> None:
@@ -127,9 +128,9 @@ def _print_summary(summary: dict, cfg) -> None:
         table.add_column(name, justify="left" if name == "quantity" else "right")
 
     def row(label: str, value: float | None, fmt: str, goal: float | None = None) -> None:
-        text = "—" if value is None else number(value, fmt)
-        goal_text = "" if goal is None else number(goal, fmt)
-        miss = "" if goal is None or value is None else number(value - goal, "+" + fmt)
+        text = number_text(value, fmt)
+        goal_text = "" if goal is None else number_text(goal, fmt)
+        miss = "" if goal is None or value is None else number_text(value - goal, "+" + fmt)
         table.add_row(label, text, goal_text, miss)
 
     row("time (s)", final["time_s"], ".2f")
@@ -188,7 +189,7 @@ def verdict_line(summary: dict) -> str:
             ("flight_path_angle_deg", "flight-path angle", "deg", 1.0, "+.3f")):
         miss = misses[key]
         if miss is None or abs(miss) > tol[key]:
-            words.append(f"{name} {'?' if miss is None else number(miss * scale, fmt)} {unit}")
+            words.append(f"{name} {'?' if miss is None else number_text(miss * scale, fmt)} {unit}")
     perigee = summary["orbit"]["perigee_altitude_km"]
     orbit = ("; not an orbit: perigee below the surface" if perigee is not None and perigee < 0
              else "")

@@ -11,8 +11,14 @@ from robust_ascent.studies.results import Reproduction
 
 def number_text(value: float | None, spec: str) -> str:
     """``value`` in the format ``spec``; a dash where there is no value (a design whose
-    samples all failed, a column the paper does not print)."""
-    return "—" if value is None else format(value, spec)
+    samples all failed, a column the paper does not print); never a negative zero ("-0.000"
+    reads as a miss that is not there)."""
+    if value is None:
+        return "—"
+    text = format(value, spec)
+    if text.startswith("-") and not any(c in "123456789" for c in text):
+        text = format(0.0, spec)
+    return text
 
 
 def km_text(config: Config) -> str:
