@@ -13,7 +13,7 @@ from typing import Any
 
 from robust_ascent import __version__
 from robust_ascent.cli.common import EXIT_USAGE, Parser, parse_design
-from robust_ascent.cli.montecarlo import cmd_montecarlo
+from robust_ascent.cli.montecarlo import RUN_FLAGS, cmd_montecarlo
 from robust_ascent.cli.optimize import cmd_optimize
 from robust_ascent.cli.reproduce import cmd_reproduce
 from robust_ascent.cli.sensitivity import cmd_sensitivity
@@ -175,6 +175,8 @@ def build_parser() -> argparse.ArgumentParser:
     mc.add_argument("--resume", type=out_folder, metavar="DIR",
                     help="go on with the interrupted run in DIR (its own settings)")
     mc.add_argument("--no-progress", action="store_true", help=NO_PROGRESS)
+    # what --resume compares the run-setting flags against: the defaults just declared
+    mc.set_defaults(run_flag_defaults={name: mc.get_default(name) for _, name in RUN_FLAGS})
 
     se = commands.add_parser(
         "sensitivity", help="Sobol indices of each uncertain parameter (SALib)",

@@ -30,14 +30,13 @@ from robust_ascent.studies.montecarlo import drawn_histories, run_montecarlo
 OVERWRITE_MARK = "overwrite"
 """A file in the partial folder: the run was started with --overwrite (its resume replaces
 the earlier results in --out as the run would have)."""
-RUN_FLAGS = (("--config", "config", None), ("--vehicle", "vehicle", None),
-             ("--law", "law", None), ("--design", "design", None), ("--study", "study", None),
-             ("--probability", "probability", 0.99865),
-             ("--payload-search", "payload_search", False), ("--samples", "samples", 1000),
-             ("--sampler", "sampler", "mc"), ("--seed", "seed", 0), ("--chunk", "chunk", 10_000),
-             ("--stop-ci-width", "stop_ci_width", None), ("--overwrite", "overwrite", False))
-"""The flags that decide a run's numbers, with their defaults: --resume takes them from the
-folder instead."""
+RUN_FLAGS = (("--config", "config"), ("--vehicle", "vehicle"), ("--law", "law"),
+             ("--design", "design"), ("--study", "study"), ("--probability", "probability"),
+             ("--payload-search", "payload_search"), ("--samples", "samples"),
+             ("--sampler", "sampler"), ("--seed", "seed"), ("--chunk", "chunk"),
+             ("--stop-ci-width", "stop_ci_width"), ("--overwrite", "overwrite"))
+"""The flags that decide a run's numbers (flag, argument name): --resume takes them from the
+folder instead. Their defaults are the parser's (``run_flag_defaults``, set with them)."""
 
 
 def cmd_montecarlo(args: argparse.Namespace) -> int:
@@ -108,7 +107,8 @@ def _leave_no_trace(partial: Path, out: Path | None, created: bool, cfg: Any) ->
 def _resumed(args: argparse.Namespace, resume: Path) -> tuple[Any, dict[str, Any], Path, bool]:
     """The configuration and settings of the run kept in ``resume``, checked against the
     flags given."""
-    given = [flag for flag, name, default in RUN_FLAGS if getattr(args, name) != default]
+    defaults = args.run_flag_defaults
+    given = [flag for flag, name in RUN_FLAGS if getattr(args, name) != defaults[name]]
     if given:
         raise ConfigError(f"--resume continues the stored run with its own settings: drop "
                           f"{', '.join(given)}")
