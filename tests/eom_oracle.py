@@ -31,6 +31,16 @@ def derivatives(t_s, s, rhs, law_state, tables):
     theta = law_pitch_rad(rhs.law, law_state, t_s)
     alpha = 0.0 if rhs.vertical else theta - gamma
     _, pressure, density, sound = atmosphere(h, tables.atm, env[state.ENV_ATMOSPHERE_SPACING_M])
+    if not rhs.vertical:
+        # the attitude limits, as docs/model.md states them: the bounds that apply, the least
+        q = 0.5 * density * v * v
+        bounds = [rhs.alpha_max_rad] if q >= rhs.alpha_min_q_pa else []
+        if q > 0.0:
+            bounds.append(rhs.q_alpha_max_parad / q)
+        bound = min(bounds, default=math.inf)
+        if abs(alpha) > bound:
+            alpha = math.copysign(bound, alpha)
+            theta = gamma + alpha
     cd, cl = aero_coefficients(v / sound, alpha, tables.mach_grid, tables.alpha_grid_deg,
                                tables.aero, tables.mach_cubic)
     drag, lift = drag_lift_n(density, v, env[state.ENV_REFERENCE_AREA_M2], cd * rhs.cd_scale,

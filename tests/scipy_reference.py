@@ -12,6 +12,7 @@ share an error of the driver or of the Dormand-Prince stepper.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from typing import Any
 
@@ -77,7 +78,8 @@ def fly_scipy(plan: FlightPlan, i: int, rtol: float = RTOL) -> tuple[np.ndarray,
                                        float(seg.mdot[i, k]))
         while before(t, tb):
             te = tb
-            rhs = Rhs(thrust_vac, exit_area, mdot, vertical, holding, law, cd_scale, cl_scale)
+            rhs = Rhs(thrust_vac, exit_area, mdot, vertical, holding, law, cd_scale, cl_scale,
+                      math.inf, 0.0, math.inf)
             if closed_loop and not vertical:
                 if not before(t, gstate[peg.GS_NEXT]):
                     steering = (*params, *gstate[:peg.GS_COMMAND_SIZE])

@@ -130,7 +130,7 @@ def _assert_close_to_reference(cart: np.ndarray, ref: np.ndarray) -> None:
 
 
 def _assert_close_to_kernel(cart: np.ndarray, result) -> None:
-    assert np.all(result.ok)
+    assert np.all(result.completed)
     assert np.all(np.abs(cart[:, 2] - result.altitude_m) < TOL_H_M)
     assert np.all(np.abs(cart[:, 3] - result.speed_mps) < TOL_V_MPS)
     assert np.all(np.abs(np.degrees(cart[:, 4]) - result.flight_path_angle_deg) < TOL_GAMMA_DEG)
@@ -340,14 +340,14 @@ def test_cutoff_flight_is_a_cutoff(cutoff_plan, cutoff_flight) -> None:
 
 def test_cutoff_matches_rk4_kernel(cutoff_config, cutoff_flight) -> None:
     kernel = _result_quantities(simulate(cutoff_config, [CUTOFF_DESIGN]))
-    assert kernel["status"] == "ok"
+    assert kernel["status"] == "off_target"  # cut at the speed; the altitude is not aimed at
     misses = _misses(cutoff_flight, kernel, CUTOFF_TOLERANCES)
     assert max(misses.values()) < 1.0, misses
 
 
 def test_cutoff_matches_spherical_reference(cutoff_config, cutoff_flight) -> None:
     reference = _result_quantities(simulate_reference(cutoff_config, [CUTOFF_DESIGN]))
-    assert reference["status"] == "ok"
+    assert reference["status"] == "off_target"
     misses = _misses(cutoff_flight, reference, REF_CUTOFF_TOLERANCES)
     assert max(misses.values()) < 1.0, misses
 

@@ -29,19 +29,20 @@ def test_simulate_json_has_the_documented_shape(capsys):
     assert main(["simulate", "--json"]) == 0
     data = json.loads(capsys.readouterr().out)
     assert data["design"] == {"t1_s": 153.54, "tf_s": 365.49, "theta1_deg": 25.34}
-    assert data["status"] == "ok"
+    assert data["status"] == "off_target"  # the paper's basic design misses 200 km
     assert set(data["final"]) == FINAL_KEYS
     assert set(data["orbit"]) == ORBIT_KEYS
     assert data["final"]["time_s"] == pytest.approx(365.49)
 
 
 def test_simulate_says_whether_the_target_was_reached(capsys, tmp_path):
-    """A flight that ends 'ok' but misses (the design of issue 16: perigee -262 km) says
-    'NOT reached' with what it missed; the JSON carries reached, target, misses and the
-    tolerances, and a study's tolerances change the verdict."""
+    """A flight that flies to tf but misses (the design of issue 16: perigee -262 km) ends
+    'off_target' and says 'NOT reached' with what it missed; the JSON carries reached, target,
+    misses and the tolerances, and a study's tolerances change the verdict (not the status,
+    which the mission's tolerances decide)."""
     assert main(["simulate", "--design", "150,370,26", "--json"]) == 0
     data = json.loads(capsys.readouterr().out)
-    assert data["status"] == "ok" and data["reached"] is False
+    assert data["status"] == "off_target" and data["reached"] is False
     assert data["target"]["altitude_m"] == 200_000.0
     assert data["misses"]["altitude_m"] == pytest.approx(
         data["final"]["altitude_m"] - 200_000.0)

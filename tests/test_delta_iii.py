@@ -76,7 +76,7 @@ def history(delta_iii: Config) -> dict[str, np.ndarray]:
     assert T_FIRST_STAGE < design.tf_s < delta_iii.numerics.max_flight_time_s
     # the open-loop paper law to tf: every staging happens at its planned time
     result = simulate(delta_iii, [design.as_tuple()], history=True, law="paper")
-    assert result.status == ["ok"]
+    assert result.completed[0]  # flies to tf; the paper law does not aim at the target
     assert result.histories is not None
     return result.histories[0].as_table()
 

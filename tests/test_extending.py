@@ -114,12 +114,12 @@ def test_the_new_law_and_cut_off_fly(extended):
     out = json.loads(done.stdout.strip().splitlines()[-1])
     # the law: theta1 held after t1; no tf, so the flight ends at the core's burnout
     # (670950.126 kg / (3 x 2580329.28 N / (430 s x g0)) = 365.50 s, the packaged Table 2)
-    assert out["law_status"] == "ok"
+    assert out["law_status"] == "off_target"  # held at 30 deg, it does not aim at 200 km
     assert out["pitch_after_t1_deg"] == pytest.approx([30.0, 30.0], abs=1e-12)
     assert out["law_time_s"] == pytest.approx(670950.126 / (3 * 2580329.28 / (430.0 * 9.80665)),
                                               abs=1e-9)
     # the cut-off: the basic design climbs through 200 km with propellant aboard
-    assert out["cut_status"] == "ok"
+    assert out["cut_status"] == "off_target"  # at 200 km, but not at the target speed
     assert out["cut_altitude_m"] == pytest.approx(200_000.0, abs=200_000.0 * 1e-9)
     assert out["cut_left_kg"] > 0.0 and out["cut_time_s"] < 365.49
 

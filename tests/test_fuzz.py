@@ -53,6 +53,7 @@ from fuzz_support import (
 from robust_ascent.config import default_config_text, load_config, parse_config
 from robust_ascent.errors import ConfigError
 from robust_ascent.optimize import Study, load_study
+from robust_ascent.physics.flight import STATUS_NAMES
 from robust_ascent.studies.reproduce import Settings, load_run_file, run_file_text
 
 SCALE = max(1, int(os.environ.get("FUZZ_SCALE", "1")))
@@ -151,7 +152,7 @@ def _check_config_file(file: Path, doc: dict[str, Any] | None = None) -> None:
     check_contract(sim)
     assert sim.code == 0, f"config check passes but simulate refuses\n{sim.describe()}"
     summary = strict_json(sim.out)
-    assert summary["status"] in ("ok", "crashed", "stalled", "diverged", "depleted"), summary
+    assert summary["status"] in STATUS_NAMES, summary
 
 
 @pytest.mark.parametrize("vehicle", sorted(PACKAGED))
@@ -575,7 +576,7 @@ def test_a_deeply_dotted_table_header_is_one_line():
     RecursionError out of main()."""
     message = _config_error(default_config_text() + "[" + ".".join(["a"] * 2000) + "]\n")
     assert message.endswith("a: unknown key; this table takes vehicle, mission, guidance, "
-                            "earth, numerics, uncertainty (see `ascent config show`)")
+                            "attitude, earth, numerics, uncertainty (see `ascent config show`)")
 
 
 def test_a_non_finite_value_deep_down_is_named():

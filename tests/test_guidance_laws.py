@@ -143,7 +143,7 @@ def test_speed_cutoff_is_located_on_its_condition(config):
     cfg = _with(with_law(config, "linear-tangent"), flight_end="speed", speed=7750.0)
     fast = simulate(cfg, [LT_DESIGN])
     slow = simulate_reference(cfg, [LT_DESIGN])
-    assert fast.status == slow.status == ["ok"]
+    assert fast.status == slow.status == ["off_target"]  # cut at the speed; h not aimed at
     assert abs(fast.inertial_speed_mps[0] / 7750.0 - 1.0) < 1e-6
     assert abs(slow.inertial_speed_mps[0] / 7750.0 - 1.0) < 1e-6
     assert abs(fast.time_s[0] - slow.time_s[0]) < 1e-3
@@ -162,7 +162,7 @@ def test_energy_cutoff_reaches_the_target_energy(config):
     r = config.earth.radius_m
     energy = 0.5 * result.inertial_speed_mps[0] ** 2 - mu / (r + result.altitude_m[0])
     goal = 0.5 * 7750.0**2 - mu / (r + 200e3)
-    assert result.status == ["ok"]
+    assert result.status == ["off_target"]  # the energy, not the state, is aimed at
     assert abs(energy / goal - 1.0) < 1e-6
 
 

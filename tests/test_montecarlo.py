@@ -8,14 +8,16 @@ import numpy as np
 import pytest
 
 from robust_ascent.cli import main
-from robust_ascent.config import default_config_text, parse_config
+from robust_ascent.config import default_config_text, load_config, parse_config, with_law
 from robust_ascent.errors import ConfigError
+from robust_ascent.simulate import COMPLETED_NAMES, simulate
 from robust_ascent.studies.montecarlo import (
     MAX_DRAWN_TRAJECTORIES,
     drawn_histories,
     run_montecarlo,
     std_confidence_interval,
 )
+from robust_ascent.uncertainty import dispersed_inputs
 
 from conftest import BASIC_DESIGN
 
@@ -79,7 +81,7 @@ def test_crashing_samples_are_counted_and_the_run_goes_on(capsys):
     summary = mc.summary
     assert 58 <= summary["failed"] <= 125
     assert summary["failed_by_status"].get("crashed", 0) == summary["failed"]
-    ok = mc.result.ok
+    ok = mc.result.completed
     assert np.count_nonzero(ok) == 400 - summary["failed"]
     assert summary["altitude_m"]["mean"] == pytest.approx(mc.result.altitude_m[ok].mean())
     from robust_ascent.cli.montecarlo import _print_montecarlo
@@ -238,12 +240,25 @@ def test_closed_loop_samples_carry_their_guidance_diagnostics(tmp_path, capsys):
     out = tmp_path / "mc"
     assert main(["montecarlo", "--law", "closed-loop", "--samples", "40", "--chunk", "16",
                  "--out", str(out), "--json", "--no-progress"]) == 0
-    summary = json.loads(capsys.readouterr().out)["guidance"]
+    whole = json.loads(capsys.readouterr().out)
+    summary = whole["guidance"]
     with np.load(out / "samples.npz") as data:
         cycles = data["guidance_cycles"]
         unconverged = data["guidance_unconverged_cycles"]
         clipped = data["guidance_clipped_cycles"]
+        max_q = data["loads_max_dynamic_pressure_pa"]
+        factors = data["factors"]
+        completed = np.isin(data["status"], COMPLETED_NAMES)
         assert cycles.shape == (40,) and np.all(cycles > 0)
     assert summary["flights_with_unconverged_cycles"] == np.count_nonzero(unconverged)
     assert summary["flights_with_clipped_cycles"] == np.count_nonzero(clipped)
     assert summary["cycles_mean"] == pytest.approx(cycles.mean())
+    # the loads: per sample in samples.npz, their largest in the summary, and sample 7 flown
+    # alone (with its own factors) gives the same numbers
+    assert whole["loads"]["max_dynamic_pressure_pa"]["max"] == np.max(max_q[completed])
+    cfg = with_law(load_config(), "closed-loop")
+    inputs = dispersed_inputs(cfg, factors[7:8])
+    alone = simulate(cfg, [whole["design"]["t1_s"], whole["design"]["theta1_deg"]],
+                     elements=inputs.elements, aero_scale=inputs.aero_scale)
+    assert alone.loads.max_dynamic_pressure_pa[0] == max_q[7]
+    assert alone.guidance.cycles[0] == cycles[7]

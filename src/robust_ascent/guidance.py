@@ -354,7 +354,7 @@ class ClosedLoop(GuidanceLaw):
     code = kernel.CLOSED_LOOP
     variables: tuple[DesignVariable, ...] = (
         _T1, DesignVariable("theta1_deg", "deg", 15.0, 40.0, "pitch at t1 (eq. 2)"))
-    settings = ("cycle_s", "terminal_freeze_s", "handover_delay_s")
+    settings = ("cycle_s", "terminal_freeze_s", "handover_delay_s", "cutoff_agreement_s")
     closed_loop = True
     needs_inertial_target = True
     summary = "eq. (2)'s first arc, then PEG-family explicit guidance with cut-off on target"
@@ -384,6 +384,9 @@ class ClosedLoop(GuidanceLaw):
         p[:, peg.CL_TARGET_HORIZONTAL_SPEED] = target.speed_mps * math.cos(gamma)
         p[:, peg.CL_CYCLE] = settings.cycle_s
         p[:, peg.CL_FREEZE] = settings.terminal_freeze_s
+        p[:, peg.CL_AGREEMENT] = settings.cutoff_agreement_s
+        rate = config.attitude.max_rate_dps
+        p[:, peg.CL_RATE_LIMIT] = 0.0 if rate is None else math.radians(rate)
         return p
 
     def _pitch_events_s(self, designs: np.ndarray, config: Any) -> np.ndarray:

@@ -22,6 +22,7 @@ from robust_ascent.errors import ConfigError
 from robust_ascent.flight_end import FLIGHT_ENDS
 from robust_ascent.guidance import GuidanceLaw, LawFlight, law_of
 from robust_ascent.physics import flight, peg, state
+from robust_ascent.physics.atmosphere import exponential_table
 from robust_ascent.physics.orbit import cartesian_state, inertial_velocity, orbit_elements
 from robust_ascent.physics.propulsion import mass_flow_kgps
 from robust_ascent.physics.step_control import step_counts
@@ -192,13 +193,24 @@ def _initial_states(config: Config, el: ElementArrays, azimuth_deg: np.ndarray) 
 
 def _tables(config: Config, aero: AeroTable) -> state.Tables:
     """What every trajectory of the batch shares: Earth, reference area, atmosphere, aero."""
-    atm, spacing = load_us76_table()
+    earth = config.earth
+    if earth.atmosphere == "exponential":
+        atm, spacing = exponential_table(earth.sea_level_density_kgpm3, earth.scale_height_m,
+                                         earth.surface_gravity_mps2)
+    else:
+        atm, spacing = load_us76_table()
     env = np.zeros(state.ENV_SIZE)
     env[state.ENV_EARTH_RADIUS_M] = config.earth.radius_m
     env[state.ENV_SURFACE_GRAVITY_MPS2] = config.earth.surface_gravity_mps2
     env[state.ENV_ROTATION_RATE_RADPS] = config.earth.rotation_rate_radps
     env[state.ENV_REFERENCE_AREA_M2] = config.vehicle.aerodynamics.reference_area_m2
     env[state.ENV_ATMOSPHERE_SPACING_M] = spacing
+    limits = config.attitude
+    env[state.ENV_ALPHA_MAX_RAD] = (math.inf if limits.max_alpha_deg is None
+                                    else math.radians(limits.max_alpha_deg))
+    env[state.ENV_ALPHA_MIN_Q_PA] = limits.alpha_limit_min_q_pa
+    env[state.ENV_Q_ALPHA_MAX_PARAD] = (math.inf if limits.max_q_alpha_kpa_deg is None
+                                        else 1000.0 * math.radians(limits.max_q_alpha_kpa_deg))
     cubic = config.vehicle.aerodynamics.mach_interpolation == "pchip"
     return state.Tables(env=env, atm=atm, **aero.kernel_fields(cubic))
 

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -23,7 +23,7 @@ STATUS_NAMES = flight.STATUS_NAMES
 class TrajectoryHistory:
     """Time history of one trajectory: columns of ``flight.HISTORY_COLUMNS`` (SI, rad)."""
 
-    data: np.ndarray  # (steps, 9)
+    data: np.ndarray  # (steps, flight.HISTORY_WIDTH)
 
     def column(self, name: str) -> np.ndarray:
         return self.data[:, flight.HISTORY_COLUMNS.index(name)]
@@ -44,6 +44,7 @@ class TrajectoryHistory:
             "mass_kg": d[:, 7],
             "pitch_deg": np.degrees(pitch),
             "angle_of_attack_deg": np.degrees(np.where(d[:, 0] <= 0.0, 0.0, pitch - gamma)),
+            "dynamic_pressure_pa": d[:, flight.Q_COLUMN],
         }
 
 
@@ -85,6 +86,71 @@ class GuidanceDiagnostics:
 
 
 @dataclass(frozen=True)
+class LoadDiagnostics:
+    """The largest loads and attitude motion of each flight (N,), over its integration steps'
+    ends (physics.flight.LOAD_*): dynamic pressure and its time, |angle of attack| flown,
+    q |alpha|, the pitch rate (averaged over each step) and the largest step of a guided
+    command at a guidance cycle (0 for an open-loop law; with an attitude-rate limit it is
+    flown as a ramp, not a step)."""
+
+    max_dynamic_pressure_pa: np.ndarray
+    max_dynamic_pressure_time_s: np.ndarray
+    max_angle_of_attack_deg: np.ndarray
+    max_q_alpha_kpa_deg: np.ndarray
+    max_attitude_rate_dps: np.ndarray
+    max_command_step_deg: np.ndarray
+
+    NAMES = ("max_dynamic_pressure_pa", "max_dynamic_pressure_time_s",
+             "max_angle_of_attack_deg", "max_q_alpha_kpa_deg", "max_attitude_rate_dps",
+             "max_command_step_deg")
+
+    @classmethod
+    def from_outputs(cls, loads: np.ndarray, gstate: np.ndarray,
+                     closed_loop: bool) -> LoadDiagnostics:
+        """From the kernel's loads (N, LOADS_SIZE) and final guidance states."""
+        step = gstate[:, peg.GS_LARGEST_STEP] if closed_loop else np.zeros(len(loads))
+        return cls(loads[:, flight.LOAD_MAX_Q], loads[:, flight.LOAD_MAX_Q_TIME],
+                   np.degrees(loads[:, flight.LOAD_MAX_ALPHA]),
+                   np.degrees(loads[:, flight.LOAD_MAX_Q_ALPHA]) / 1000.0,
+                   np.degrees(loads[:, flight.LOAD_MAX_RATE]), np.degrees(step))
+
+    @classmethod
+    def from_columns(cls, columns: np.ndarray) -> LoadDiagnostics:
+        """From an (N, 6) array of the NAMES columns (``columns()``)."""
+        c = np.asarray(columns, dtype=float)
+        return cls(*(c[:, j] for j in range(len(cls.NAMES))))
+
+    def columns(self) -> np.ndarray:
+        """(N, 6) float: the NAMES columns."""
+        return np.column_stack([getattr(self, name) for name in self.NAMES])
+
+    def summary(self, i: int) -> dict[str, float | None]:
+        return {name: json_float(getattr(self, name)[i]) for name in self.NAMES}
+
+
+def within_tolerances(misses: np.ndarray, tolerances: Tolerances) -> np.ndarray:
+    """(N,) bool: misses (N, 3: altitude m, speed m/s, flight-path angle deg) all within
+    ``tolerances`` (False for NaN)."""
+    scale = np.array([tolerances.altitude_m, tolerances.speed_mps,
+                      tolerances.flight_path_angle_deg])
+    with np.errstate(invalid="ignore"):
+        return np.all(np.abs(misses) <= scale, axis=1)
+
+
+def classify(status: np.ndarray, misses: np.ndarray, tolerances: Tolerances) -> np.ndarray:
+    """The kernel's statuses with 'off_target' for a flight that ended 'ok' but missed the
+    target by more than the mission's ``tolerances`` (``within_tolerances``)."""
+    return np.where((status == flight.Status.OK) & ~within_tolerances(misses, tolerances),
+                    int(flight.Status.OFF_TARGET), status)
+
+
+COMPLETED = (flight.Status.OK, flight.Status.OFF_TARGET, flight.Status.UNCONVERGED)
+"""The statuses of a flight that flew to its end of flight (on target or not): its final
+state is a result of the design, not of a failure."""
+COMPLETED_NAMES = tuple(STATUS_NAMES[code] for code in COMPLETED)
+
+
+@dataclass(frozen=True)
 class SimulationResult:
     """Terminal states of N trajectories (arrays of shape (N,)), and histories if asked.
 
@@ -93,8 +159,10 @@ class SimulationResult:
     orbit at the end of flight with mu = g0 r0^2 (eq. 11). ``time_s`` is the end of flight:
     tf, the cut-off, or the last burnout of a 'depleted' flight. ``designs`` rows follow
     ``law.design_names``. ``target`` is the mission's (state) target the flight aimed at and
-    ``tolerances`` how far a flight may miss it and count as reached (the paper's by
-    default): ``target_misses()`` and ``reached()`` use them.
+    ``tolerances`` how far a flight may miss it and count as reached (the mission's by
+    default): ``target_misses()`` and ``reached()`` use them. Status 'ok' means on target
+    within the mission's tolerances; 'off_target' and 'unconverged' flights flew to their end
+    of flight too (``completed``).
     """
 
     designs: np.ndarray
@@ -119,6 +187,7 @@ class SimulationResult:
     target: Target | None = None
     tolerances: Tolerances = field(default_factory=Tolerances)
     guidance: GuidanceDiagnostics | None = None  # a guided law's cycles, per trajectory
+    loads: LoadDiagnostics | None = None  # the largest loads and attitude rates
 
     @property
     def size(self) -> int:
@@ -131,6 +200,12 @@ class SimulationResult:
     @property
     def ok(self) -> np.ndarray:
         return self.status_code == flight.Status.OK
+
+    @property
+    def completed(self) -> np.ndarray:
+        """(N,) bool: flew to its end of flight, on target ('ok') or not ('off_target',
+        'unconverged'); not crashed, stalled, diverged or depleted."""
+        return np.isin(self.status_code, COMPLETED)
 
     @property
     def depleted(self) -> np.ndarray:
@@ -175,14 +250,10 @@ class SimulationResult:
                                 - target.flight_path_angle_deg])
 
     def reached(self, target: Any = None, tolerances: Tolerances | None = None) -> np.ndarray:
-        """(N,) bool: ended 'ok' within ``tolerances`` of every target (target frame); both
-        default to the result's own."""
+        """(N,) bool: flew to its end of flight (``completed``) within ``tolerances`` of every
+        target (target frame); both default to the result's own."""
         tolerances = self.tolerances if tolerances is None else tolerances
-        scale = np.array([tolerances.altitude_m, tolerances.speed_mps,
-                          tolerances.flight_path_angle_deg])
-        with np.errstate(invalid="ignore"):
-            within = np.all(np.abs(self.target_misses(target)) <= scale, axis=1)
-        return self.ok & within
+        return self.completed & within_tolerances(self.target_misses(target), tolerances)
 
     def summary(self, i: int = 0) -> dict[str, Any]:
         """Trajectory i as the JSON object of ``ascent simulate --json``: law, design,
@@ -219,6 +290,8 @@ class SimulationResult:
             summary["tolerances"] = self.tolerances.model_dump()
         if self.guidance is not None:
             summary["guidance"] = self.guidance.summary(i)
+        if self.loads is not None:
+            summary["loads"] = self.loads.summary(i)
         return {**summary, "final": final, "orbit": orbit}
 
 
@@ -243,7 +316,7 @@ def simulate(
     ``law`` names a guidance law to fly instead of the configuration's (its settings from
     the configuration where they apply). A trajectory that crashes, diverges or runs out of
     propellant before its cut-off gets a status, never an exception. ``tolerances`` (the
-    paper's by default) decide which flights ``reached()`` the target.
+    mission's by default) decide which flights ``reached()`` the target.
     """
     if law is not None:
         config = with_law(config, law)
@@ -267,7 +340,9 @@ def fly(
                            histories, law=plan.law, propellant_left_kg=left,
                            tolerances=tolerances,
                            guidance=(GuidanceDiagnostics.from_state(out.gstate)
-                                     if plan.law.closed_loop else None))
+                                     if plan.law.closed_loop else None),
+                           loads=LoadDiagnostics.from_outputs(out.loads, out.gstate,
+                                                              plan.law.closed_loop))
 
 
 def terminal_result(
@@ -281,9 +356,12 @@ def terminal_result(
     propellant_left_kg: np.ndarray | None = None,
     tolerances: Tolerances | None = None,
     guidance: GuidanceDiagnostics | None = None,
+    loads: LoadDiagnostics | None = None,
 ) -> SimulationResult:
-    """Derive inertial speed, flight-path angle, heading and orbit from final states (N, 7);
-    the result carries ``config.target`` and the ``tolerances`` (default the paper's)."""
+    """Derive inertial speed, flight-path angle, heading and orbit from final states (N, 7),
+    and the statuses: the kernel's, with 'off_target' for a flight that ended 'ok' beyond
+    ``config.mission.tolerances`` of ``config.target`` (``classify``). The result carries the
+    target and the ``tolerances`` that ``reached()`` applies (default the mission's)."""
     earth = config.earth
     lon, lat, h, v, gamma, psi, m = final.T
     r, v_rel = cartesian_state(lon, lat, h, v, gamma, psi, earth.radius_m)
@@ -294,9 +372,9 @@ def terminal_result(
         gamma_in = np.degrees(np.arcsin(np.clip(radial / speed_in, -1.0, 1.0)))
     mu = earth.surface_gravity_mps2 * earth.radius_m**2
     orbit = orbit_elements(r, v_in, mu, earth.radius_m)
-    return SimulationResult(
+    result = SimulationResult(
         designs=designs,
-        status_code=status,
+        status_code=np.asarray(status),
         time_s=final_time,
         altitude_m=h,
         speed_mps=v,
@@ -315,6 +393,9 @@ def terminal_result(
         law=law,
         propellant_left_kg=propellant_left_kg,
         target=config.target,
-        tolerances=tolerances if tolerances is not None else Tolerances(),
+        tolerances=tolerances if tolerances is not None else config.mission.tolerances,
         guidance=guidance,
+        loads=loads,
     )
+    return replace(result, status_code=classify(result.status_code, result.target_misses(),
+                                                config.mission.tolerances))

@@ -160,6 +160,10 @@ def test_dense_output_interpolates_a_known_solution():
 
 
 FLOOR = np.array([1e-6, 1e-6, 1.0, 1.0, 1e-4, 1e-4, 1.0, 1e-3])  # rad/s, m/s, m/s2, kg/s, rad
+LIMITS = ((math.inf, 0.0, math.inf),  # none; then |alpha| <= 4 deg above 2 kPa, q alpha 60 kPa deg
+          (math.radians(4.0), 2000.0, 1000.0 * math.radians(60.0)))
+"""The attitude limits (Rhs.alpha_max_rad, alpha_min_q_pa, q_alpha_max_parad) the right-hand
+side is checked with: the random states put them in force in about half the draws."""
 
 
 @pytest.mark.parametrize("law", ["paper", "linear-tangent", "closed-loop"])
@@ -167,7 +171,8 @@ def test_right_hand_side_agrees_with_eq1_as_printed(config, law):
     """physics.eom.derivatives (shared reciprocals, O(1) aerodynamic look-up) against eq. (1)
     written term by term (tests/eom_oracle.py) over random states, vertical, holding and free:
     within 1e-13 relative, or 1e-13 of the size of the terms of a rate that cancel (gamma's:
-    gravity against lift and centrifugal, about 1e-4 rad/s)."""
+    gravity against lift and centrifugal, about 1e-4 rad/s); with and without the attitude
+    limits (the oracle clips alpha its own way)."""
     from robust_ascent.config import with_law
 
     cfg = with_law(config, law)
@@ -184,11 +189,15 @@ def test_right_hand_side_agrees_with_eq1_as_printed(config, law):
                  rng.uniform(1.6e5, 1.6e6))
         k = rng.integers(seg.end.shape[1])
         t = rng.uniform(0.0, 400.0)
-        for vertical, holding in ((True, True), (False, True), (False, False)):
+        cases = [(vertical, holding, limits)
+                 for vertical, holding in ((True, True), (False, True), (False, False))
+                 for limits in LIMITS]
+        for vertical, holding, limits in cases:
             rhs = Rhs(seg.thrust_vac[0, k], seg.exit_area[0, k], seg.mdot[0, k], vertical,
-                      holding, int(plan.trajectories.law[0]), 1.1, 0.9)
+                      holding, int(plan.trajectories.law[0]), 1.1, 0.9, *limits)
             steering = (*params, *gstate[:peg.GS_COMMAND_SIZE])  # physics.guidance.law_state
             ref = np.array(eom_oracle.derivatives(t, state, rhs, steering, plan.tables))
             fast = np.array(derivatives(t, state, rhs, steering, plan.tables))
             scale = np.maximum(np.abs(ref), FLOOR)
-            assert np.all(np.abs(fast - ref) <= 1e-13 * scale), (state, vertical, holding)
+            assert np.all(np.abs(fast - ref) <= 1e-13 * scale), (state, vertical, holding,
+                                                                limits)

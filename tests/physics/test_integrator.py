@@ -75,7 +75,7 @@ def test_rocket_equation_with_staging(config, design):
 def test_mass_bookkeeping_across_staging(config, design, expected_kg):
     """Final mass = core gross - core propellant burned; exact to 1 kg (the issue's bound)."""
     result = simulate(config, [design])
-    assert result.ok[0]
+    assert result.completed[0]
     assert result.mass_kg[0] == pytest.approx(expected_kg, abs=1.0)
 
 
@@ -171,7 +171,7 @@ def test_rk4_order_on_the_packaged_model(config):
 def test_a_crash_is_a_status_and_the_batch_goes_on(config):
     designs = [(11.0, 400.0, 0.0), BASIC_DESIGN]  # pitched flat at 11 s: back to the ground
     result = simulate(config, designs)
-    assert result.status == ["crashed", "ok"]
+    assert result.status == ["crashed", "off_target"]  # the basic design misses 200 km
     assert result.altitude_m[0] < 0.0 and result.time_s[0] < 400.0
     alone = simulate(config, [BASIC_DESIGN])
     assert result.altitude_m[1] == alone.altitude_m[0]

@@ -143,7 +143,7 @@ def build_parser() -> argparse.ArgumentParser:
                      help="fly fixed-step RK4 with this step, s (default: the config's method)")
     sim.add_argument("--study", type=path_argument,
                      help="study TOML whose tolerances say whether the target was reached "
-                     "(default: the paper's)")
+                     "(default: the config's [mission.tolerances])")
     sim.add_argument("--json", action="store_true", help="print one JSON object")
     _add_out(sim, "folder for the time history (CSV) and a figure")
 
@@ -157,7 +157,8 @@ def build_parser() -> argparse.ArgumentParser:
                     help="design: the law's variables in order, or NAME=VALUE,... "
                     "(default: the law's basic design; paper: t1,tf,theta1)")
     mc.add_argument("--study", type=path_argument,
-                    help="study TOML whose tolerances define success (default: the paper's)")
+                    help="study TOML whose tolerances define success (default: the config's "
+                    "[mission.tolerances])")
     mc.add_argument("--probability", type=float, default=0.99865,
                     help="probability of the reserve and payload capability (0.99865)")
     mc.add_argument("--payload-search", action="store_true",

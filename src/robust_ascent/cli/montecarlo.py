@@ -212,6 +212,14 @@ def _print_montecarlo(summary: dict[str, Any]) -> None:
                       f"(at most {guidance['clipped_cycles_max']}), "
                       f"{guidance['flights_with_unconverged_cycles']} with unconverged "
                       f"time-to-go (at most {guidance['unconverged_cycles_max']})")
+    loads = summary.get("loads")
+    if loads is not None and loads["max_dynamic_pressure_pa"] is not None:
+        q, qa = loads["max_dynamic_pressure_pa"], loads["max_q_alpha_kpa_deg"]
+        console.print(f"loads: max q {q['max'] / 1e3:.2f} kPa (99th percentile "
+                      f"{q['p99'] / 1e3:.2f}), max q|alpha| {qa['max']:.1f} kPa deg "
+                      f"(99th percentile {qa['p99']:.1f}), max |alpha| "
+                      f"{loads['max_angle_of_attack_deg']['max']:.2f} deg, max pitch rate "
+                      f"{loads['max_attitude_rate_dps']['max']:.2f} deg/s")
     needed = summary["samples_for_confidence"]
     console.print(f"samples that show {needed['probability']:.3%} at "
                   f"{needed['confidence']:.0%} confidence with no failure: "

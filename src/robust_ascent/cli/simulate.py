@@ -20,7 +20,7 @@ from robust_ascent.optimize.template import study_template_text
 from robust_ascent.physics.flight import STATUS_MESSAGES, Status
 from robust_ascent.plan import compile_plan
 from robust_ascent.report.trajectory import plot_history, write_history_csv
-from robust_ascent.simulate import simulate
+from robust_ascent.simulate import COMPLETED_NAMES, simulate
 from robust_ascent.studies.phrasing import number_text
 
 
@@ -158,6 +158,8 @@ def _print_summary(summary: dict, cfg) -> None:
     console.print(table)
     if "guidance" in summary:
         console.print(guidance_line(summary["guidance"]))
+    if "loads" in summary:
+        console.print(loads_line(summary["loads"]))
 
 
 def guidance_line(diagnostics: dict) -> str:
@@ -165,8 +167,21 @@ def guidance_line(diagnostics: dict) -> str:
     text = (f"guidance: {diagnostics['cycles']} cycles solved, "
             f"{diagnostics['clipped_cycles']} clipped (more than straight-up thrust asked), "
             f"{diagnostics['unconverged_cycles']} with time-to-go unconverged")
-    if diagnostics["clipped_cycles"] or diagnostics["unconverged_cycles"]:
-        text += ": the commands of those cycles were flown as the best at hand"
+    if diagnostics["unconverged_cycles"]:
+        text += " (the last converged solution flew on)"
+    return text
+
+
+def loads_line(loads: dict) -> str:
+    """The flight's largest loads and attitude motion."""
+    text = (f"loads: max q {number_text(loads['max_dynamic_pressure_pa'] / 1e3, '.2f')} kPa "
+            f"at {number_text(loads['max_dynamic_pressure_time_s'], '.1f')} s, max |alpha| "
+            f"{number_text(loads['max_angle_of_attack_deg'], '.2f')} deg, max q|alpha| "
+            f"{number_text(loads['max_q_alpha_kpa_deg'], '.1f')} kPa deg, max pitch rate "
+            f"{number_text(loads['max_attitude_rate_dps'], '.2f')} deg/s")
+    step = loads["max_command_step_deg"]
+    if step:
+        text += f", largest command step {number_text(step, '.2f')} deg"
     return text
 
 
@@ -179,7 +194,7 @@ def verdict_line(summary: dict) -> str:
               f"{tol['flight_path_angle_deg']:g} deg")
     if summary["reached"]:
         return f"target reached ({within})"
-    if summary["status"] != "ok":
+    if summary["status"] not in COMPLETED_NAMES:
         return f"target not reached: the flight ended '{summary['status']}'"
     misses = summary["misses"]
     words = []

@@ -263,6 +263,10 @@ class Mission(_Strict):
     vertical_rise_s: float = Field(10.0, gt=0, le=600, description="t0 of eq. (2)")
     flight_end: FlightEndName = Field("tf", description=flight_end_help())
     target: Target = Target()
+    tolerances: Tolerances = Field(
+        default_factory=Tolerances,
+        description="how far a flight may miss the target and end 'ok' (else 'off_target'); "
+        "studies count success with them unless given their own")
     basic_design: Design = Design(t1_s=153.54, tf_s=365.49, theta1_deg=25.34)
 
     @model_validator(mode="after")
@@ -289,7 +293,24 @@ class Earth(_Strict):
     radius_m: float = Field(6_371_000.0, ge=1e5, le=1e8, description="m, 100 km to 100 000 km")
     surface_gravity_mps2: float = Field(9.80665, ge=0.01, le=100)
     rotation_rate_radps: float = Field(7.2921159e-5, ge=0, le=1e-2)
-    atmosphere: Literal["us76"] = "us76"
+    atmosphere: Literal["us76", "exponential"] = Field(
+        "us76", description="'us76' (U.S. Standard Atmosphere 1976) or 'exponential' "
+        "(rho = sea_level_density_kgpm3 exp(-h / scale_height_m), isothermal)")
+    sea_level_density_kgpm3: float = Field(
+        1.225, gt=0, le=1e3, description="kg/m^3, the exponential atmosphere's rho at h = 0")
+    scale_height_m: float = Field(
+        7200.0, ge=100, le=1e6, description="m, the exponential atmosphere's scale height")
+
+    @model_validator(mode="after")
+    def _exponential_settings(self) -> Earth:
+        if self.atmosphere != "exponential":
+            # a default value is let through: a dumped configuration reloads as it was
+            given = sorted(name for name in ("sea_level_density_kgpm3", "scale_height_m")
+                           if getattr(self, name) != type(self).model_fields[name].default)
+            if given:
+                raise ValueError(f"{given[0]} is a setting of atmosphere = \"exponential\": "
+                                 "remove it or set earth.atmosphere = \"exponential\"")
+        return self
 
 
 METHODS = METHOD_NAMES
@@ -343,6 +364,9 @@ class Guidance(_Strict):
     handover_delay_s: float = Field(
         0.0, ge=0, le=600, description="hold theta1 this long after t1 before the first "
         "guidance cycle (closed-loop)")
+    cutoff_agreement_s: float = Field(
+        1.0, gt=0, le=600, description="a cut-off is guidance's own ('ok') only within this "
+        "of the cut-off its last solution predicted; else 'unconverged' (closed-loop)")
 
     @model_validator(mode="after")
     def _settings_of_the_law(self) -> Guidance:
@@ -370,12 +394,30 @@ class Guidance(_Strict):
         return Guidance(law=law, **keep)
 
 
+class Attitude(_Strict):
+    """Attitude limits that the vehicle's control keeps whatever a law commands (docs/model.md,
+    "Attitude limits"); each is off when left out."""
+
+    max_rate_dps: float | None = Field(
+        None, gt=0, le=1000, description="deg/s: a new guidance command is flown as a ramp "
+        "at this rate, not a step (handover, staging, every update)")
+    max_alpha_deg: float | None = Field(
+        None, gt=0, le=90, description="deg: |angle of attack| at most this where the "
+        "dynamic pressure is at least alpha_limit_min_q_pa")
+    alpha_limit_min_q_pa: float = Field(
+        0.0, ge=0, le=1e6, description="Pa: max_alpha_deg holds where q is at least this "
+        "(0: everywhere)")
+    max_q_alpha_kpa_deg: float | None = Field(
+        None, gt=0, le=1e5, description="kPa deg: q |angle of attack| at most this")
+
+
 class Config(_Strict):
     """A whole run configuration: the vehicle, its mission, the Earth model and numerics."""
 
     vehicle: Vehicle
     mission: Mission = Mission()
     guidance: Guidance = Guidance()
+    attitude: Attitude = Attitude()
     earth: Earth = Earth()
     numerics: Numerics = Numerics()
     uncertainty: Uncertainty = Field(default_factory=Uncertainty)
@@ -389,6 +431,9 @@ class Config(_Strict):
         for name in LAW_SETTINGS:
             if name not in own:
                 data["guidance"].pop(name, None)
+        if self.earth.atmosphere != "exponential":
+            for name in ("sea_level_density_kgpm3", "scale_height_m"):
+                data["earth"].pop(name)
         orbit = self.mission.target.orbit
         if orbit is not None:
             data["mission"]["target"] = {"orbit": data["mission"]["target"]["orbit"]}

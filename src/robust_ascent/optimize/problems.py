@@ -195,7 +195,7 @@ class DesignEvaluator:
         self.trajectories += plan.size
         target = self.config.target
         h = result.altitude_m.reshape(p, width)
-        ok = result.ok.reshape(p, width)
+        ok = result.completed.reshape(p, width)
         depleted = (result.status_code == Status.DEPLETED).reshape(p, width)
         mass = result.mass_kg.reshape(p, width)
         miss = result.target_misses(target)[::width]

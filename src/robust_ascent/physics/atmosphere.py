@@ -55,6 +55,28 @@ def atmosphere(
     return math.nan, math.nan, math.nan, math.nan
 
 
+def exponential_table(density_kgpm3: float, scale_height_m: float, gravity_mps2: float,
+                      gas_constant_jpkgk: float = 287.053, heat_ratio: float = 1.4
+                      ) -> tuple[np.ndarray, float]:
+    """(kernel table, spacing_m) of an isothermal exponential atmosphere rho = rho0 exp(-h/H).
+
+    Two rows, h = 0 and h = H: ln rho (and ln p) are linear in h, so :func:`atmosphere`'s
+    interpolation and its extrapolation above the last row are exact at every altitude. The
+    temperature is the one whose hydrostatic scale height is H, T = g0 H / R (246 K for
+    H = 7200 m), p = rho R T (p0 = rho0 g0 H, 86.5 kPa for 1.225 kg/m^3) and a = sqrt(1.4 R T):
+    an exponential density alone fixes neither, and they only matter for the Mach number
+    and a nozzle's back-pressure.
+    """
+    temperature = gravity_mps2 * scale_height_m / gas_constant_jpkgk
+    altitude = np.array([0.0, scale_height_m])
+    density = density_kgpm3 * np.exp(-altitude / scale_height_m)
+    pressure = density * gas_constant_jpkgk * temperature
+    sound = math.sqrt(heat_ratio * gas_constant_jpkgk * temperature)
+    table = kernel_table_from_columns(np.full(2, temperature), pressure, density,
+                                      np.full(2, sound))
+    return table, scale_height_m
+
+
 def kernel_table_from_columns(
     temperature_k: np.ndarray,
     pressure_pa: np.ndarray,

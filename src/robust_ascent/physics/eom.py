@@ -42,11 +42,14 @@ from robust_ascent.physics.state import (
 )
 
 Rhs = namedtuple("Rhs", ["thrust_vac_n", "exit_area_m2", "mass_flow_kgps", "vertical",
-                         "holding", "law", "cd_scale", "cl_scale"])
+                         "holding", "law", "cd_scale", "cl_scale", "alpha_max_rad",
+                         "alpha_min_q_pa", "q_alpha_max_parad"])
 """The constants of the right-hand side during one flight segment, built once per segment
 (physics.flight.segment_rhs): the burning engines' summed vacuum thrust, exit area and mass
 flow (eq. 3-6), the vertical-rise and heading-hold flags, the guidance law's code
-(physics.guidance), and the C_D and C_L factors of the trajectory (1 for the nominal vehicle).
+(physics.guidance), the C_D and C_L factors of the trajectory (1 for the nominal vehicle),
+and the attitude limits (``flown_alpha_rad``; inf: none): |alpha| at most alpha_max_rad
+where q >= alpha_min_q_pa, and q |alpha| at most q_alpha_max_parad (Pa rad).
 
 Scalars only. The right-hand side's other inputs travel beside it, each as it is cheapest for
 numba: the law's state (``law_state``, one tuple of floats: physics.guidance.law_state) and
@@ -68,6 +71,39 @@ def forces_n(speed_mps, pressure_pa, density_kgpm3, cd, cl, reference_area_m2, r
     return thrust, drag, lift
 
 
+@inline_kernel
+def flown_alpha_rad(commanded_rad, q_pa, rhs):
+    """The angle of attack flown for a commanded one, within the attitude limits: the
+    vehicle's attitude control keeps |alpha| <= alpha_max where the dynamic pressure q is at
+    least alpha_min_q_pa, and q |alpha| <= q_alpha_max (the structural load), whatever the
+    law commands. Exactly the command when no limit is set (the limits are inf)."""
+    limit = rhs.alpha_max_rad if q_pa >= rhs.alpha_min_q_pa else math.inf
+    if q_pa > 0.0:
+        limit = min(limit, rhs.q_alpha_max_parad / q_pa)
+    return min(max(commanded_rad, -limit), limit)
+
+
+@inline_kernel
+def attitude(t_s, s, rhs, law_state, tables):
+    """(pitch theta flown, angle of attack alpha = theta - gamma, dynamic pressure q Pa, and
+    the atmosphere's pressure, density and speed of sound) at time t and state s: the law's
+    command (eq. 2 or the law's) within the attitude limits; alpha is 0 in the vertical
+    rise."""
+    v = s[SPEED]
+    gamma = s[FLIGHT_PATH_ANGLE]
+    _, pressure, density, sound = atmosphere(s[ALTITUDE], tables.atm,
+                                             tables.env[ENV_ATMOSPHERE_SPACING_M])
+    q = 0.5 * density * v * v
+    theta = law_pitch_rad(rhs.law, law_state, t_s)
+    if rhs.vertical:
+        return theta, 0.0, q, pressure, density, sound
+    commanded = theta - gamma
+    alpha = flown_alpha_rad(commanded, q, rhs)
+    if alpha != commanded:
+        theta = gamma + alpha
+    return theta, alpha, q, pressure, density, sound
+
+
 @kernel
 def derivatives(t_s, s, rhs, law_state, tables):
     """Time derivatives of the state s = (lambda, tau, h, V, gamma, psi, m) by eq. (1) at time
@@ -85,9 +121,7 @@ def derivatives(t_s, s, rhs, law_state, tables):
     r = earth_radius + h
     inv_r = 1.0 / r
     inv_m = 1.0 / s[MASS]
-    theta = law_pitch_rad(rhs.law, law_state, t_s)
-    alpha = 0.0 if rhs.vertical else theta - gamma
-    _, pressure, density, sound = atmosphere(h, tables.atm, env[ENV_ATMOSPHERE_SPACING_M])
+    theta, alpha, _, pressure, density, sound = attitude(t_s, s, rhs, law_state, tables)
     cd, cl = aero_coefficients_indexed(v / sound, alpha, tables.mach_grid, tables.mach_index,
                                        tables.alpha_grid_deg, tables.alpha_index, tables.aero,
                                        tables.mach_cubic)
@@ -133,11 +167,9 @@ def derivatives(t_s, s, rhs, law_state, tables):
 @kernel
 def sensed_acceleration_mps2(t_s, s, rhs, law_state, tables):
     """|T + D + L| / m: what an accelerometer measures (eq. 1's non-gravitational forces)."""
-    h = s[ALTITUDE]
     v = s[SPEED]
     env = tables.env
-    alpha = law_pitch_rad(rhs.law, law_state, t_s) - s[FLIGHT_PATH_ANGLE]
-    _, pressure, density, sound = atmosphere(h, tables.atm, env[ENV_ATMOSPHERE_SPACING_M])
+    _, alpha, _, pressure, density, sound = attitude(t_s, s, rhs, law_state, tables)
     cd, cl = aero_coefficients_indexed(v / sound, alpha, tables.mach_grid, tables.mach_index,
                                        tables.alpha_grid_deg, tables.alpha_index, tables.aero,
                                        tables.mach_cubic)

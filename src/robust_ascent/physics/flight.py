@@ -41,13 +41,13 @@ from numba import literally, prange
 from robust_ascent.physics import peg
 from robust_ascent.physics.dopri5 import EVALUATIONS_PER_STEP as DOPRI5_EVALUATIONS
 from robust_ascent.physics.dopri5 import dense_state, dopri5_step
-from robust_ascent.physics.eom import Rhs, derivatives, sensed_acceleration_mps2
+from robust_ascent.physics.eom import Rhs, attitude, derivatives, sensed_acceleration_mps2
 from robust_ascent.physics.events import Crossing, Event, Step, condition, locate
 from robust_ascent.physics.guidance import (
     PARAMETER_SIZE,
     first_cycle_s,
     guidance_cycle,
-    law_pitch_rad,
+    guided_cutoff_agrees,
     law_state,
     runs_guidance_cycle,
 )
@@ -56,6 +56,9 @@ from robust_ascent.physics.rk4 import EVALUATIONS_PER_STEP as RK4_EVALUATIONS
 from robust_ascent.physics.rk4 import rk4_step
 from robust_ascent.physics.state import (
     ALTITUDE,
+    ENV_ALPHA_MAX_RAD,
+    ENV_ALPHA_MIN_Q_PA,
+    ENV_Q_ALPHA_MAX_PARAD,
     FLIGHT_PATH_ANGLE,
     MASS,
     SPEED,
@@ -82,6 +85,8 @@ class Status(IntEnum):
     STALLED = 2
     DIVERGED = 3
     DEPLETED = 4
+    UNCONVERGED = 5
+    OFF_TARGET = 6
 
 
 STATUS_NAMES = tuple(status.name.lower() for status in Status)
@@ -92,7 +97,14 @@ STATUS_MESSAGES = {
                     "by V)",
     Status.DIVERGED: "a state became non-finite, or the mass not positive",
     Status.DEPLETED: "the propellant ran out before the armed cut-off condition was met",
+    Status.UNCONVERGED: "cut off at the target speed while guidance had not converged on the "
+                        "target (its predicted cut-off more than guidance.cutoff_agreement_s "
+                        "away)",
+    Status.OFF_TARGET: "flew to its end of flight, but missed the target by more than "
+                       "mission.tolerances",
 }
+"""OFF_TARGET is given outside the kernel (robust_ascent.simulate), where the target and its
+tolerances are known; the kernel ends such a flight OK."""
 MIN_SPEED_MPS = 1.0
 
 # The methods of Numerics.method, and their names (config.models takes its list from them)
@@ -102,8 +114,19 @@ METHOD_NAMES = ("rk4", "dopri5")
 """The names of the methods, in the order of their codes."""
 
 HISTORY_COLUMNS = ("time_s", "longitude_rad", "latitude_rad", "altitude_m", "speed_mps",
-                   "flight_path_angle_rad", "heading_rad", "mass_kg", "pitch_rad")
+                   "flight_path_angle_rad", "heading_rad", "mass_kg", "pitch_rad",
+                   "dynamic_pressure_pa")
 PITCH_COLUMN = 8
+Q_COLUMN = 9
+HISTORY_WIDTH = len(HISTORY_COLUMNS)
+
+# Columns of Outputs.loads: the largest values over the flight's step ends
+LOAD_MAX_Q = 0  # dynamic pressure, Pa
+LOAD_MAX_Q_TIME = 1  # its time, s
+LOAD_MAX_ALPHA = 2  # |angle of attack| flown, rad (the vertical rise's is 0)
+LOAD_MAX_Q_ALPHA = 3  # q |alpha|, Pa rad
+LOAD_MAX_RATE = 4  # |d(pitch)/dt| over a step, rad/s (a step of the command itself aside)
+LOADS_SIZE = 5
 
 # Columns of Trajectories.cutoff
 CUTOFF_KIND = 0  # an Event
@@ -136,26 +159,29 @@ angle (physics.eom)."""
 
 Outputs = namedtuple("Outputs",
                      ["final", "final_time", "status", "gstate", "history", "history_count",
-                      "evaluations", "steps"])
+                      "evaluations", "steps", "loads"])
 """``final`` (N, 7), ``final_time`` (N,), ``status`` (N,) Status, ``gstate`` (N, GS_SIZE)
-the guidance state at the end, ``history`` (N, rows, 9) of HISTORY_COLUMNS with
+the guidance state at the end, ``loads`` (N, LOADS_SIZE) the largest loads and attitude
+rate, ``history`` (N, rows, HISTORY_WIDTH) of HISTORY_COLUMNS with
 ``history_count`` (N,) rows each (counted whether recorded or not); ``evaluations`` (N,)
 right-hand-side evaluations (physics.eom.derivatives) and ``steps`` (N,) steps taken,
 rejected ones included."""
 
 
 def empty_outputs(n: int, history_rows: int) -> Outputs:
-    """Output arrays for n trajectories (a (1, 0, 9) history stub when history_rows is 0: the
-    rows are counted, not recorded)."""
+    """Output arrays for n trajectories (a (1, 0, HISTORY_WIDTH) history stub when
+    history_rows is 0: the rows are counted, not recorded)."""
     return Outputs(
         final=np.empty((n, STATE_SIZE)),
         final_time=np.empty(n),
         status=np.empty(n, dtype=np.int64),
         gstate=np.zeros((n, peg.GS_SIZE)),
-        history=np.empty((n, history_rows, 9) if history_rows else (1, 0, 9)),
+        history=np.empty((n, history_rows, HISTORY_WIDTH) if history_rows
+                         else (1, 0, HISTORY_WIDTH)),
         history_count=np.zeros(n, dtype=np.int64),
         evaluations=np.zeros(n, dtype=np.int64),
         steps=np.zeros(n, dtype=np.int64),
+        loads=np.zeros((n, LOADS_SIZE)),
     )
 
 
@@ -175,36 +201,91 @@ def check_state(s, vertical):
 
 
 @inline_kernel
-def _row(record, history, i, n, t, s, law, steering):
-    """Row n of trajectory i's history (time, state, pitch), written when recording and there
-    is room; returns n + 1 (rows are counted either way)."""
+def _put_row(record, history, i, n, t, s, theta, q):
+    """Row n of trajectory i's history (time, state, pitch flown, dynamic pressure), written
+    when recording and there is room; returns n + 1 (rows are counted either way)."""
     if record and n < history.shape[1]:
         history[i, n, 0] = t
         for j in range(STATE_SIZE):
             history[i, n, j + 1] = s[j]
-        history[i, n, PITCH_COLUMN] = law_pitch_rad(law, steering, t)
+        history[i, n, PITCH_COLUMN] = theta
+        history[i, n, Q_COLUMN] = q
     return n + 1
 
 
 @inline_kernel
-def segment_rhs(i, k, traj, segs, holding):
+def _row(record, history, i, n, t, s, rhs, steering, tables):
+    """``_put_row`` with the attitude evaluated here (when recording)."""
+    if record and n < history.shape[1]:
+        theta, _, q, _, _, _ = attitude(t, s, rhs, steering, tables)
+        return _put_row(record, history, i, n, t, s, theta, q)
+    return n + 1
+
+
+LOAD_DENSE_Q_PA = 1000.0
+LOAD_DENSE_FRACTION = 0.8
+"""Where q or q |alpha| at a step's start or end exceeds LOAD_DENSE_FRACTION of its largest so
+far (and q exceeds LOAD_DENSE_Q_PA), the loads are also sampled at the history's row times
+inside the step (its dense output), so that they are the history's own: adaptive steps near
+max q last many seconds, and the peak is sharp (the transonic drag rise): step ends alone
+fall 1 % short of it. Elsewhere (a falling q, thin air) the step ends serve."""
+
+
+@inline_kernel
+def _tracked(track, t, theta, alpha, q):
+    """The running largest loads (max q, its time, max |alpha|, max q |alpha|, max pitch
+    rate, then the last sample's time, pitch, q and q |alpha|) with the sample at t."""
+    max_q, max_q_time, max_alpha, max_q_alpha, max_rate, t_last, theta_last, _, _ = track
+    if q > max_q:
+        max_q = q
+        max_q_time = t
+    a = abs(alpha)
+    max_alpha = max(max_alpha, a)
+    max_q_alpha = max(max_q_alpha, q * a)
+    if t > t_last:
+        max_rate = max(max_rate, abs(theta - theta_last) / (t - t_last))
+    return max_q, max_q_time, max_alpha, max_q_alpha, max_rate, t, theta, q, q * a
+
+
+@inline_kernel
+def _restarted(track, t, theta, alpha, q):
+    """The running loads after the command changed at t (the last sample's time): its pitch
+    and angle of attack are the new command's (a step in the command is not a rate)."""
+    a = abs(alpha)
+    return (track[0], track[1], max(track[2], a), max(track[3], q * a), track[4], t, theta,
+            q, q * a)
+
+
+@inline_kernel
+def _near_peak(track, q_end, q_alpha_end):
+    """Whether the step that ends with these loads is sampled inside (LOAD_DENSE_*)."""
+    q = max(track[7], q_end)
+    q_alpha = max(track[8], q_alpha_end)
+    return q > LOAD_DENSE_Q_PA and (q >= LOAD_DENSE_FRACTION * track[0]
+                                    or q_alpha >= LOAD_DENSE_FRACTION * track[3])
+
+
+@inline_kernel
+def segment_rhs(i, k, traj, segs, holding, env):
     """The right-hand side's constants (physics.eom.Rhs) of trajectory i in segment k."""
     return Rhs(segs.thrust_vac[i, k], segs.exit_area[i, k], segs.mdot[i, k],
                segs.vertical[i, k], holding, traj.law[i], traj.aero_scale[i, 0],
-               traj.aero_scale[i, 1])
+               traj.aero_scale[i, 1], env[ENV_ALPHA_MAX_RAD], env[ENV_ALPHA_MIN_Q_PA],
+               env[ENV_Q_ALPHA_MAX_PARAD])
 
 
 @inline_kernel
 def released(rhs):
     """``rhs`` with the heading hold released."""
     return Rhs(rhs.thrust_vac_n, rhs.exit_area_m2, rhs.mass_flow_kgps, rhs.vertical, False,
-               rhs.law, rhs.cd_scale, rhs.cl_scale)
+               rhs.law, rhs.cd_scale, rhs.cl_scale, rhs.alpha_max_rad, rhs.alpha_min_q_pa,
+               rhs.q_alpha_max_parad)
 
 
 @kernel
 def fly_one(i, traj, segs, burns, tables, numerics, out, adaptive):
     """Fly trajectory i with ``numerics`` (a Numerics bundle); results into ``out``, whose
-    history rows are written when its buffer has room for them (a (1, 0, 9) stub: not
+    history rows are written when its buffer has room for them (a (1, 0, HISTORY_WIDTH) stub: not
     recorded, but counted). ``adaptive`` (a literal: the flight is compiled once for each
     stepper, so that neither carries the other's work) chooses Dormand-Prince over RK4."""
     initial = traj.initial
@@ -241,12 +322,19 @@ def fly_one(i, traj, segs, burns, tables, numerics, out, adaptive):
     k7 = k1
     q = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
     steering = law_state(params, gs)  # the law's row and guidance state, passed by value
-    n_rec = _row(record, history, i, n_rec, t, s, law, steering)
+    env = tables.env
+    rhs = segment_rhs(i, 0, traj, segs, holding, env)
+    theta0, _, q0, _, _, _ = attitude(t, s, rhs, steering, tables)
+    n_rec = _put_row(record, history, i, n_rec, t, s, theta0, q0)
+    # the largest loads so far (LOAD_*) and the last samples (``_tracked``)
+    track = (0.0, 0.0, 0.0, 0.0, 0.0, t, theta0, q0, 0.0)
+    restart = False  # the command changed: the last sample's pitch is re-evaluated
     for k in range(segs.end.shape[1]):
         tb = segs.end[i, k]
-        rhs = segment_rhs(i, k, traj, segs, holding)
+        rhs = segment_rhs(i, k, traj, segs, holding, env)
         vert = rhs.vertical
         fresh = False  # k1 is f(t, s) of this segment's right-hand side
+        restart = True
         while before(t, tb):
             te = tb
             steered = False
@@ -255,11 +343,11 @@ def fly_one(i, traj, segs, burns, tables, numerics, out, adaptive):
                     accel = sensed_acceleration_mps2(t, s, rhs, steering, tables)
                     guidance_cycle(law, t, s, params, gs, accel, guide, planet)
                     steering = law_state(params, gs)
-                    if record and 0 < n_rec <= history.shape[1]:
-                        # the row at t shows the pitch as flown from t on
-                        history[i, n_rec - 1, PITCH_COLUMN] = law_pitch_rad(law, steering, t)
+                    restart = True
                     fresh = False
                 te = min(tb, gs[peg.GS_NEXT])
+                if before(t, gs[peg.GS_BLEND_END]):
+                    te = min(te, gs[peg.GS_BLEND_END])  # the rate-limited ramp ends: a kink
                 steered = gs[peg.GS_ACTIVE] != 0.0
             armed = cut_kind != Event.NONE and not vert and not before(t, cut_armed_at)
             if armed:
@@ -270,6 +358,13 @@ def fly_one(i, traj, segs, burns, tables, numerics, out, adaptive):
                     break
             elif cut_kind != Event.NONE and not vert:
                 te = min(te, cut_armed_at)
+            if restart:
+                theta_now, alpha_now, q_now, _, _, _ = attitude(t, s, rhs, steering, tables)
+                track = _restarted(track, t, theta_now, alpha_now, q_now)
+                if record and 0 < n_rec <= history.shape[1]:
+                    # the row at t shows the pitch as flown from t on
+                    history[i, n_rec - 1, PITCH_COLUMN] = theta_now
+                restart = False
             if adaptive:
                 dt = fit_step(h, te - t)
                 classical = steered and dt == te - t and dt <= numerics.cycle_rk4_max_s
@@ -330,20 +425,30 @@ def fly_one(i, traj, segs, burns, tables, numerics, out, adaptive):
                     fresh = False
                 else:
                     cut = True
+            t_end = t + dt if before(t + dt, te) or cut else te
+            theta_end, alpha_end, q_end, _, _, _ = attitude(t_end, new, rhs, steering, tables)
             if not classical:  # rows inside the step, by its dense output
                 rows = step_count(dt, numerics.step_s)
+                # the loads are sampled the same whether the history is recorded or not
+                dense = _near_peak(track, q_end, q_end * abs(alpha_end))
                 if not record:
                     n_rec += rows - 1
-                for j in range(1, rows if record else 1):
-                    theta = j / rows
-                    n_rec = _row(record, history, i, n_rec, t + theta * dt,
-                                 dense_state(theta, s, new, k1, k_end, dt, q), law, steering)
+                for j in range(1, rows if dense or record else 1):
+                    fraction = j / rows
+                    t_row = t + fraction * dt
+                    s_row = dense_state(fraction, s, new, k1, k_end, dt, q)
+                    theta_row, alpha_row, q_row, _, _, _ = attitude(t_row, s_row, rhs, steering,
+                                                                    tables)
+                    if dense:
+                        track = _tracked(track, t_row, theta_row, alpha_row, q_row)
+                    n_rec = _put_row(record, history, i, n_rec, t_row, s_row, theta_row, q_row)
             if fresh:
                 k1 = k7  # first same as last: the next step's first stage
             s = new
             g0 = g1  # NaN unless the step ended with the condition evaluated on its state
-            t = t + dt if before(t + dt, te) or cut else te
-            n_rec = _row(record, history, i, n_rec, t, s, law, steering)
+            t = t_end
+            track = _tracked(track, t, theta_end, alpha_end, q_end)
+            n_rec = _put_row(record, history, i, n_rec, t, s, theta_end, q_end)
             code = check_state(s, vert)
             if code != Status.OK or cut:
                 break
@@ -352,9 +457,18 @@ def fly_one(i, traj, segs, burns, tables, numerics, out, adaptive):
         drop = segs.mass_drop[i, k]
         if drop != 0.0:
             s = (s[0], s[1], s[2], s[3], s[4], s[5], s[MASS] - drop)
-            n_rec = _row(record, history, i, n_rec, t, s, law, steering)
-    if code == Status.OK and cut_kind != Event.NONE and not cut:
-        code = Status.DEPLETED
+            n_rec = _row(record, history, i, n_rec, t, s, rhs, steering, tables)
+    if code == Status.OK and cut_kind != Event.NONE:
+        if not cut:
+            code = Status.DEPLETED
+        elif not guided_cutoff_agrees(law, t, params, gs):
+            code = Status.UNCONVERGED
+    loads = out.loads[i]
+    loads[LOAD_MAX_Q] = track[0]
+    loads[LOAD_MAX_Q_TIME] = track[1]
+    loads[LOAD_MAX_ALPHA] = track[2]
+    loads[LOAD_MAX_Q_ALPHA] = track[3]
+    loads[LOAD_MAX_RATE] = track[4]
     for j in range(STATE_SIZE):
         out.final[i, j] = s[j]
     out.final_time[i] = t

@@ -110,7 +110,18 @@ def guidance_cycle(law, t_s, s, params, gstate, accel_mps2, guide, planet):
     the sensed acceleration, into ``gstate`` (the physics.peg.GS_* layout, whose GS_NEXT and
     GS_ACTIVE the flight reads); ``guide`` and ``planet`` as physics.peg.update takes them."""
     if law == CLOSED_LOOP:
-        peg.update(t_s, s, params, gstate, accel_mps2, guide, planet)
+        flown = closed_loop_pitch_rad(t_s, params, gstate)
+        if peg.update(t_s, s, params, gstate, accel_mps2, guide, planet):
+            peg.blend(t_s, flown, params, gstate)
+
+
+@inline_kernel
+def guided_cutoff_agrees(law, t_s, params, gstate) -> bool:
+    """Whether a cut-off at t agrees with the guided law's own prediction of it (True for a
+    law without one: its cut-off is the condition itself)."""
+    if law == CLOSED_LOOP:
+        return peg.cutoff_agrees(t_s, params, gstate)
+    return True
 
 
 @inline_kernel

@@ -20,7 +20,8 @@ Orbiter/KSP "PEG" tutorials. docs/model.md gives the derivation; in short:
   analytic slope leaves out how A and B change with T, so near the envelope's edges the
   iterates can cycle; the trials then bracket the root (the residual grows with T), and the
   Illinois variant of regula falsi closes the bracket (``_bracketed_tgo``). A cycle that
-  converges neither way flies its last iterate and is counted (GS_UNCONVERGED).
+  converges neither way is counted (GS_UNCONVERGED) and the last converged solution flies on
+  (the first cycle, with none to hold, flies its last iterate).
 
 The law uses what a flight computer has: position and velocity (navigation), the sensed
 acceleration (thrust and aerodynamic force over mass) and the nominal vehicle data (exhaust
@@ -29,7 +30,14 @@ or mass. It runs on the guidance cycle; between cycles the command is
 sin(theta) = f_r0 + f_rdot (t - t_cycle). Within ``terminal_freeze_s`` of the predicted
 cut-off it stops re-solving (the solution becomes ill-conditioned as T -> 0) and flies the
 last command; the engines are cut when the inertial speed reaches the target's (the
-integrator's cut-off event), as the Shuttle did in its last seconds.
+integrator's cut-off event), as the Shuttle did in its last seconds. That cut-off counts as
+guidance's own only when it falls within CL_AGREEMENT of the cut-off the last solution
+predicted (``cutoff_agrees``): a target speed reached anywhere else means guidance had not
+converged on the target, and the flight says so (physics.flight.Status.UNCONVERGED).
+
+A new solution replaces the command at its cycle; with an attitude-rate limit the step from
+the pitch flown to the new steering is flown as a ramp at that rate (``blend``), and the
+largest step asked for is kept (GS_LARGEST_STEP).
 """
 
 import math
@@ -50,7 +58,9 @@ CL_TARGET_RADIAL_SPEED = 5  # v_T sin(gamma_T), inertial
 CL_TARGET_HORIZONTAL_SPEED = 6  # v_T cos(gamma_T), inertial
 CL_CYCLE = 7
 CL_FREEZE = 8
-CL_SIZE = 9
+CL_AGREEMENT = 9  # a cut-off counts as guided when within this of the predicted one, s
+CL_RATE_LIMIT = 10  # attitude rate at which a new command is blended in, rad/s (0: a step)
+CL_SIZE = 11
 
 # Per-trajectory guidance state, updated on the guidance cycle.
 GS_T_CYCLE = 0  # time of the last solution
@@ -58,14 +68,17 @@ GS_FR0 = 1  # sin(theta) commanded at GS_T_CYCLE
 GS_FRDOT = 2  # its rate, 1/s
 GS_TGO = 3  # time-to-go predicted at GS_T_CYCLE
 GS_ACTIVE = 4  # 1 once the first cycle has run
-GS_FROZEN = 5  # 1 once within the terminal freeze
-GS_NEXT = 6  # time of the next cycle
-GS_ITERATIONS = 7  # Newton iterations of the last cycle (diagnostics)
-GS_SATURATED = 8  # cycles whose command asked for |sin(theta)| > 1 (clipped to +-90 deg)
-GS_UNCONVERGED = 9  # cycles whose time-to-go iteration ended before TGO_TOLERANCE_S
-GS_CYCLES = 10  # cycles solved (the terminal freeze's excepted)
-GS_SIZE = 11
-GS_COMMAND_SIZE = GS_ACTIVE + 1
+GS_BLEND_OFFSET = 5  # pitch offset, rad, faded out linearly from GS_T_CYCLE ...
+GS_BLEND_END = 6  # ... to this time (the attitude-rate limit's ramp to a new command)
+GS_FROZEN = 7  # 1 once within the terminal freeze
+GS_NEXT = 8  # time of the next cycle
+GS_ITERATIONS = 9  # Newton iterations of the last cycle (diagnostics)
+GS_SATURATED = 10  # cycles whose command asked for |sin(theta)| > 1 (clipped to +-90 deg)
+GS_UNCONVERGED = 11  # cycles whose time-to-go iteration ended before TGO_TOLERANCE_S
+GS_CYCLES = 12  # cycles solved (the terminal freeze's excepted)
+GS_LARGEST_STEP = 13  # largest change of the command at a cycle, rad (before the ramp)
+GS_SIZE = 14
+GS_COMMAND_SIZE = GS_BLEND_END + 1
 """The leading entries of the state that the pitch command reads (physics.guidance)."""
 
 FIRST_ITERATIONS = 30
@@ -91,10 +104,49 @@ _GL_W = np.array([0.3478548451374538, 0.6521451548625461, 0.6521451548625461,
 
 
 @inline_kernel
-def commanded_pitch_rad(t_s: float, gstate: np.ndarray) -> float:
-    """theta = asin(f_r0 + f_rdot (t - t_cycle)), the command between guidance cycles."""
+def solution_pitch_rad(t_s: float, gstate: np.ndarray) -> float:
+    """theta = asin(f_r0 + f_rdot (t - t_cycle)), the last solution's steering."""
     f = gstate[GS_FR0] + gstate[GS_FRDOT] * (t_s - gstate[GS_T_CYCLE])
     return math.asin(min(1.0, max(-1.0, f)))
+
+
+@inline_kernel
+def commanded_pitch_rad(t_s: float, gstate: np.ndarray) -> float:
+    """The command between guidance cycles: the solution's steering, plus the part of the
+    step to it that the attitude-rate limit has not yet flown (a linear ramp, ``blend``)."""
+    theta = solution_pitch_rad(t_s, gstate)
+    end = gstate[GS_BLEND_END]
+    if t_s < end:
+        start = gstate[GS_T_CYCLE]
+        theta += gstate[GS_BLEND_OFFSET] * (end - t_s) / (end - start)
+    return theta
+
+
+@inline_kernel
+def blend(t_s: float, flown_rad: float, params: np.ndarray, gstate: np.ndarray) -> None:
+    """After a new solution at t: record the step from the pitch flown until now to the
+    solution's, and with an attitude-rate limit (CL_RATE_LIMIT > 0) fly it as a ramp at that
+    rate instead of a step: the offset fades linearly to zero by t + |step| / rate."""
+    step = flown_rad - solution_pitch_rad(t_s, gstate)
+    gstate[GS_LARGEST_STEP] = max(gstate[GS_LARGEST_STEP], abs(step))
+    rate = params[CL_RATE_LIMIT]
+    if rate > 0.0 and step != 0.0:
+        gstate[GS_BLEND_OFFSET] = step
+        gstate[GS_BLEND_END] = t_s + abs(step) / rate
+    else:
+        gstate[GS_BLEND_OFFSET] = 0.0
+        gstate[GS_BLEND_END] = -math.inf
+
+
+@inline_kernel
+def cutoff_agrees(t_s: float, params: np.ndarray, gstate: np.ndarray) -> bool:
+    """Whether a cut-off at t is guidance's own: a solution is flying and its predicted
+    cut-off (GS_T_CYCLE + GS_TGO) lies within CL_AGREEMENT of t. A target speed reached far
+    from it means guidance had not converged on the target."""
+    if gstate[GS_ACTIVE] == 0.0:
+        return False
+    predicted = gstate[GS_T_CYCLE] + gstate[GS_TGO]
+    return abs(predicted - t_s) <= params[CL_AGREEMENT]
 
 
 @kernel
@@ -258,15 +310,18 @@ def update(t_s, s, params, gstate, accel_now, guide, planet):
 
     ``s`` is the kernel state tuple (physics.state), Earth-relative; guidance works with the
     inertial radial and horizontal speeds. ``accel_now`` is the sensed acceleration, m/s^2;
-    ``guide`` the trajectory's Guide bundle, ``planet`` physics.state.Planet. Leaves the
-    command unchanged when the solution is not finite.
+    ``guide`` the trajectory's Guide bundle, ``planet`` physics.state.Planet. Returns True
+    when a new solution replaced the command. The command is kept (the last good solution
+    flies on) when the solution is not finite, and when the time-to-go did not converge once
+    a converged solution exists; the first cycle flies what it found, there being nothing
+    better to hold.
     """
     gstate[GS_NEXT] = t_s + params[CL_CYCLE]
     if gstate[GS_ACTIVE] != 0.0:
         predicted = gstate[GS_TGO] - (t_s - gstate[GS_T_CYCLE])
         if gstate[GS_FROZEN] != 0.0 or predicted < params[CL_FREEZE]:
             gstate[GS_FROZEN] = 1.0
-            return
+            return False
     lat = s[state.LATITUDE]
     r = planet.radius_m + s[state.ALTITUDE]
     v = s[state.SPEED]
@@ -312,7 +367,7 @@ def update(t_s, s, params, gstate, accel_now, guide, planet):
     for _ in range(iterations):
         n = _phases(t_s, tgo, accel_now, guide)
         if n == 0 or not tgo > 0.0:
-            return
+            return False
         fr0, frdot, residual, slope = _solve(tgo, n, guide.work, now, aim, planet.mu_m3ps2,
                                              accel_now)
         if residual < 0.0 and (lo < 0.0 or tgo > lo):
@@ -333,7 +388,12 @@ def update(t_s, s, params, gstate, accel_now, guide, planet):
         if closed and math.isfinite(f0) and math.isfinite(fdot):
             tgo, fr0, frdot, converged = found, f0, fdot, True
     if not (math.isfinite(fr0) and math.isfinite(frdot) and math.isfinite(tgo)):
-        return
+        return False
+    gstate[GS_CYCLES] += 1.0
+    if not converged:
+        gstate[GS_UNCONVERGED] += 1.0
+        if gstate[GS_ACTIVE] != 0.0:
+            return False  # the last good solution flies on
     if abs(fr0) > 1.0:
         # an upper stage with thrust-to-weight below 1: the radial model asks for more than
         # straight-up thrust; the command is clipped until the solution is back in range
@@ -344,6 +404,4 @@ def update(t_s, s, params, gstate, accel_now, guide, planet):
     gstate[GS_TGO] = tgo
     gstate[GS_ACTIVE] = 1.0
     gstate[GS_ITERATIONS] = used
-    gstate[GS_CYCLES] += 1.0
-    if not converged:  # the command is flown all the same: counted, for the diagnostics
-        gstate[GS_UNCONVERGED] += 1.0
+    return True

@@ -26,7 +26,10 @@ ENV_SURFACE_GRAVITY_MPS2 = 1
 ENV_ROTATION_RATE_RADPS = 2
 ENV_REFERENCE_AREA_M2 = 3
 ENV_ATMOSPHERE_SPACING_M = 4
-ENV_SIZE = 5
+ENV_ALPHA_MAX_RAD = 5  # the attitude limits (physics.eom.flown_alpha_rad; inf: none)
+ENV_ALPHA_MIN_Q_PA = 6
+ENV_Q_ALPHA_MAX_PARAD = 7
+ENV_SIZE = 8
 
 Tables = namedtuple("Tables", ["env", "atm", "mach_grid", "mach_index", "alpha_grid_deg",
                                "alpha_index", "aero", "mach_cubic"])

@@ -56,12 +56,12 @@ _UNITS = {"altitude_m": (("m", 1.0), ("mm", 1e-3), ("µm", 1e-6), ("nm", 1e-9)),
 
 
 def outcomes_for(mc: MonteCarloResult, config: Config) -> np.ndarray:
-    """(N,) how each sample of ``mc`` ended, a key of OUTCOMES; 'reached' means ending ok
-    within the run's tolerances (those of its summary) of ``config``'s target."""
+    """(N,) how each sample of ``mc`` ended, a key of OUTCOMES; 'reached' means flying to
+    its end of flight within the run's tolerances (those of its summary) of ``config``'s target."""
     result = mc.result
     tolerances = Tolerances(**mc.summary["success"]["tolerances"])
     kind = np.full(result.size, "failed", dtype=object)
-    kind[result.ok] = "missed"
+    kind[result.completed] = "missed"
     kind[result.reached(config.target, tolerances)] = "reached"
     kind[result.depleted] = "depleted"
     return kind

@@ -63,6 +63,9 @@ def write_montecarlo_outputs(mc: MonteCarloResult, config: Config, folder: Path,
     if result.guidance is not None:  # per sample: what its guidance cycles did
         arrays.update({f"guidance_{name}": column for name, column in zip(
             result.guidance.NAMES, result.guidance.columns().T, strict=True)})
+    if result.loads is not None:  # per sample: its largest loads and attitude rates
+        arrays.update({f"loads_{name}": getattr(result.loads, name)
+                       for name in result.loads.NAMES})
     save_npz(folder / "samples.npz", arrays)  # the same run gives the same bytes
     with naming(folder / "summary.json"):
         (folder / "summary.json").write_text(json.dumps(mc.summary, indent=2) + "\n")

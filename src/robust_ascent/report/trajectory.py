@@ -41,7 +41,8 @@ def history_table(history: TrajectoryHistory, config: Config | None = None
         out["inertial_speed_mps"] = speed
         out["inertial_flight_path_angle_deg"] = gamma
     out["relative_heading_deg"] = table["heading_deg"]
-    for key in ("longitude_deg", "latitude_deg", "mass_kg", "pitch_deg", "angle_of_attack_deg"):
+    for key in ("longitude_deg", "latitude_deg", "mass_kg", "pitch_deg", "angle_of_attack_deg",
+                "dynamic_pressure_pa"):
         out[key] = table[key]
     return out
 

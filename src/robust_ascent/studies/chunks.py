@@ -27,14 +27,14 @@ from robust_ascent.interrupts import sigint_deferred
 
 RUN_FILE = "run.json"
 """The manifest of a folder of kept chunks: the run's identity and settings."""
-CHUNK_FORMAT = 2  # 2: with the guidance diagnostics
-CHUNK_ARRAYS = ("final", "final_time", "status", "propellant_left_kg", "guidance")
+CHUNK_FORMAT = 3  # 2: with the guidance diagnostics; 3: and the loads
+CHUNK_ARRAYS = ("final", "final_time", "status", "propellant_left_kg", "guidance", "loads")
 """The arrays of a kept chunk, in the order fly_samples returns them."""
 
-Chunk = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]
-"""Final states (n, 7), final times, status codes, propellant left and the guidance
-diagnostics (n, 4: simulate.GuidanceDiagnostics.columns, zeros for an open-loop law) of n
-samples."""
+Chunk = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]
+"""Final states (n, 7), final times, status codes (the kernel's), propellant left, the guidance
+diagnostics (n, 4: simulate.GuidanceDiagnostics.columns, zeros for an open-loop law) and the
+loads (n, 6: simulate.LoadDiagnostics.columns) of n samples."""
 
 
 class ChunkWriteError(RobustAscentError):
@@ -188,13 +188,14 @@ class ChunkStore:
                 chunk = tuple(np.array(data[name]) for name in CHUNK_ARRAYS)
         except (OSError, ValueError, KeyError, EOFError):
             return None  # missing or unreadable: fly it again
-        final, final_time, status, left, guidance = chunk
+        final, final_time, status, left, guidance, loads = chunk
         n = b - a
         if (final.shape != (n, 7) or any(x.shape != (n,) for x in (final_time, status, left))
-                or guidance.shape != (n, 4) or final.dtype.kind != "f"
-                or status.dtype.kind not in "iu" or guidance.dtype.kind not in "iu"):
+                or guidance.shape != (n, 4) or loads.shape != (n, 6) or final.dtype.kind != "f"
+                or status.dtype.kind not in "iu" or guidance.dtype.kind not in "iu"
+                or loads.dtype.kind != "f"):
             return None
-        return final, final_time, status, left, guidance
+        return final, final_time, status, left, guidance, loads
 
     def save(self, a: int, chunk: Chunk) -> None:
         """Store the chunk that starts at sample ``a`` (whole, or not at all)."""

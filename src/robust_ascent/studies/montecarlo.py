@@ -29,11 +29,13 @@ from robust_ascent.errors import ConfigError
 from robust_ascent.executors import make_executor
 from robust_ascent.guidance import GuidanceLaw, law_of
 from robust_ascent.jsonable import strict_json
-from robust_ascent.physics.flight import Status
 from robust_ascent.physics.state import ALTITUDE, MASS
 from robust_ascent.plan import compile_plan, run_kernel
 from robust_ascent.simulate import (
+    COMPLETED,
+    COMPLETED_NAMES,
     GuidanceDiagnostics,
+    LoadDiagnostics,
     SimulationResult,
     TrajectoryHistory,
     simulate,
@@ -88,7 +90,7 @@ class MonteCarloResult:
 
     @property
     def failed(self) -> int:
-        return int(np.count_nonzero(~self.result.ok))
+        return int(np.count_nonzero(~self.result.completed))
 
 
 @dataclass(frozen=True)
@@ -118,7 +120,7 @@ def fly_samples(config: Config, design: tuple[float, ...], factors: np.ndarray,
                 aero_table: AeroTable, *, threads: int | None = None,
                 ) -> Chunk:
     """Fly one chunk of samples: (final states (n, 7), final times, status codes, propellant
-    left aboard, guidance diagnostics (n, 4), see studies.chunks.Chunk).
+    left aboard, guidance diagnostics (n, 4), loads (n, 6): see studies.chunks.Chunk).
 
     A top-level function so that worker processes and Dask workers can run it. It receives the
     chunk's factors and the aerodynamic table itself, so a remote worker needs no files.
@@ -130,7 +132,8 @@ def fly_samples(config: Config, design: tuple[float, ...], factors: np.ndarray,
     out = run_kernel(plan, threads=threads)
     return (out.final, out.final_time, out.status,
             plan.propellant_left_kg(out.final_time, out.final[:, MASS]),
-            GuidanceDiagnostics.from_state(out.gstate).columns())
+            GuidanceDiagnostics.from_state(out.gstate).columns(),
+            LoadDiagnostics.from_outputs(out.loads, out.gstate, plan.law.closed_loop).columns())
 
 
 
@@ -158,11 +161,13 @@ class FlownChunks:
                n: int | None = None) -> tuple[SimulationResult, np.ndarray]:
         """The terminal result of the first n samples (all by default), with a guided law's
         cycle diagnostics, and their propellant left aboard."""
-        final, final_time, status, left, guidance = (self._joined(k, n) for k in range(5))
+        final, final_time, status, left, guidance, loads = (self._joined(k, n)
+                                                            for k in range(6))
         designs = np.repeat(law.as_designs(design), len(status), axis=0)
         diagnostics = GuidanceDiagnostics.from_columns(guidance) if law.closed_loop else None
         return terminal_result(designs, final, final_time, status, config, law=law,
-                               guidance=diagnostics), left
+                               guidance=diagnostics,
+                               loads=LoadDiagnostics.from_columns(loads)), left
 
 
 def stop_checkpoints(samples: int) -> list[int]:
@@ -219,7 +224,7 @@ def run_montecarlo(
     _check_settings(samples, sampler, seed, chunk_size, stop_ci_width_m)
     if not 0.0 < probability < 1.0:
         raise ConfigError(f"--probability {probability}: must lie strictly between 0 and 1")
-    tolerances = tolerances or Tolerances()
+    tolerances = tolerances or config.mission.tolerances
     nominal = simulate(config, [design])  # validates the design before any work
     aero_table = load_aero_table(config.vehicle.aerodynamics.table)
     lhs = sample_factors(config, "lhs", seed, 0, samples, samples) if sampler == "lhs" else None
@@ -259,7 +264,7 @@ def run_montecarlo(
                 while checkpoints and checkpoints[0] <= done and stop_ci_width_m is not None:
                     point = checkpoints.popleft()
                     h = flown.altitude_m(point)
-                    ok = flown.status(point) == Status.OK
+                    ok = np.isin(flown.status(point), COMPLETED)
                     low, high = std_confidence_interval(h[ok])
                     if high - low < stop_ci_width_m:
                         stop_at = point
@@ -385,8 +390,8 @@ def summarize(mc: MonteCarloResult, config: Config,
     ``reserve`` the propellant left and the flight performance reserve at ``probability``
     (robust_ascent.studies.reliability).
     """
-    tolerances = tolerances or Tolerances()
-    ok = mc.result.ok
+    tolerances = tolerances or config.mission.tolerances
+    ok = mc.result.completed
     reached = mc.result.reached(config.target, tolerances)
     count = int(np.count_nonzero(reached))
     summary: dict[str, Any] = {
@@ -395,7 +400,9 @@ def summarize(mc: MonteCarloResult, config: Config,
         "sampler": mc.sampler,
         "failed": int(np.count_nonzero(~ok)),
         "failed_by_status": {name: count for name, count
-                             in sorted(mc.result.status_counts().items()) if name != "ok"},
+                             in sorted(mc.result.status_counts().items())
+                             if name not in COMPLETED_NAMES},
+        "status": dict(sorted(mc.result.status_counts().items())),
         "law": mc.law.name,
         "design": mc.law.design_dict(mc.design),
         "velocity_frame": config.target.velocity_frame,
@@ -439,7 +446,20 @@ def summarize(mc: MonteCarloResult, config: Config,
                                                             None)
     if mc.result.guidance is not None:
         summary["guidance"] = guidance_summary(mc.result.guidance)
+    if mc.result.loads is not None:
+        summary["loads"] = loads_summary(mc.result.loads, ok)
     return strict_json(summary)
+
+
+def loads_summary(loads: LoadDiagnostics, flown: np.ndarray) -> dict[str, Any]:
+    """The largest loads and attitude motion over the samples that flew to their end of
+    flight: each diagnostic's mean, 99th percentile and largest value."""
+    out: dict[str, Any] = {}
+    for name in LoadDiagnostics.NAMES:
+        values = getattr(loads, name)[flown]
+        out[name] = ({"mean": float(np.mean(values)), "p99": float(np.percentile(values, 99)),
+                      "max": float(np.max(values))} if values.size else None)
+    return out
 
 
 def guidance_summary(diagnostics: GuidanceDiagnostics) -> dict[str, Any]:

@@ -199,7 +199,7 @@ def run_sensitivity(
     result, left = chunks_flown.result(config, law, design_tuple)
     target = config.target
     frame = target.velocity_frame
-    flown = result.ok | result.depleted
+    flown = result.completed | result.depleted
     outputs = {
         "altitude_m": result.altitude_m,
         "speed_mps": result.speed_in(frame),
@@ -207,7 +207,8 @@ def run_sensitivity(
         "mass_kg": result.mass_kg,
     }
     if answer.has_cutoff:  # reliability outputs
-        outputs["success"] = result.reached(config.target, tolerances or Tolerances()).astype(float)
+        outputs["success"] = result.reached(
+            config.target, tolerances or config.mission.tolerances).astype(float)
         outputs["propellant_left_kg"] = left
     indices = {}
     for name, values in outputs.items():
