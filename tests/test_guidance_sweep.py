@@ -11,7 +11,7 @@ import pytest
 from robust_ascent.config.models import Tolerances
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
-from guidance_sweep import sweep  # noqa: E402
+from guidance_sweep import sweep
 
 AGREEMENT_S = 1.0  # guidance.cutoff_agreement_s, the default
 TOLERANCES = Tolerances()  # mission.tolerances, the default

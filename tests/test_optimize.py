@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from robust_ascent.cli import main
+from robust_ascent.config import with_law
 from robust_ascent.errors import ConfigError
 from robust_ascent.guidance import PAPER_PITCH_PROGRAM
 from robust_ascent.optimize import Study, optimize
@@ -314,3 +315,31 @@ def test_closed_loop_pareto_fronts_mass_against_success(tmp_path):
     points = [(p["success_fraction"], p["mass_mean_kg"]) for p in data["front"]]
     for a in points:  # non-dominated: nothing has both more success and more mass
         assert not any(b[0] > a[0] and b[1] > a[1] for b in points)
+
+
+def test_load_limits_constrain_the_optimum(config):
+    """Study constraints on the nominal flight's largest q and q |alpha|: each is one more
+    violation column, load / limit - 1 (here 43.83 kPa against 43 kPa on the closed-loop
+    design of the committed results). A 20 x 10 GA (seed 1) finds 158.43 t at 43.74 kPa
+    unconstrained (a limit of 1000 kPa: the loads are measured only under a limit) and, held
+    to 42 kPa, a feasible 157.54 t at 41.97 kPa."""
+    closed_loop = with_law(config, "closed-loop")
+    limited = Study(constraints=Constraints(max_dynamic_pressure_kpa=43.0,
+                                            max_q_alpha_kpa_deg=190.0))
+    evaluation = DesignEvaluator(closed_loop, limited, "deterministic").evaluate(
+        np.array([[153.55, 27.06]]))
+    g = evaluation.violations(limited)
+    assert g.shape == (1, 5)
+    assert g[0, 3] == pytest.approx(evaluation.nominal_loads[0, 0] / 43.0 - 1.0)
+    assert g[0, 3] > 0.0 > g[0, 4]
+    assert not evaluation.feasible(limited)[0]
+
+    def best(limit):
+        study = Study(algorithm=Algorithm(population=20, generations=10), seed=1,
+                      constraints=Constraints(max_dynamic_pressure_kpa=limit))
+        return optimize(closed_loop, study, "deterministic", "ga").best
+
+    free, held = best(1000.0), best(42.0)
+    assert free["loads"]["max_dynamic_pressure_kpa"] > 42.0
+    assert held["feasible"] and held["loads"]["max_dynamic_pressure_kpa"] <= 42.0
+    assert held["objective"] > free["objective"]  # -m_f: the limit costs mass

@@ -223,7 +223,7 @@ def kernel_numerics(numerics: Numerics, step_s: float | None = None) -> flight.N
     return flight.Numerics(
         method=METHODS.index(method), step_s=step, tolerance=numerics.tolerance,
         max_step_s=numerics.max_step_s, cycle_rk4_max_s=step,
-        hold_gamma_rad=math.radians(numerics.heading_hold_above_deg))
+        hold_gamma_rad=math.radians(numerics.heading_hold_above_deg), track_loads=True)
 
 
 def _segments(config: Config, answer: LawFlight, el: ElementArrays
@@ -391,6 +391,12 @@ def with_step(plan: FlightPlan, step_s: float) -> FlightPlan:
     numerics = plan.numerics._replace(method=flight.RK4, step_s=float(step_s),
                                       cycle_rk4_max_s=float(step_s))
     return replace(plan, numerics=numerics)
+
+
+def without_loads(plan: FlightPlan) -> FlightPlan:
+    """``plan`` flown without measuring its loads (``physics.flight.Numerics.track_loads``):
+    for flights whose loads nobody reads, such as an optimiser's without load limits."""
+    return replace(plan, numerics=plan.numerics._replace(track_loads=False))
 
 
 def with_method(plan: FlightPlan, method: str, tolerance: float | None = None) -> FlightPlan:

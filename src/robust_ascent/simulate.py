@@ -341,8 +341,9 @@ def fly(
                            tolerances=tolerances,
                            guidance=(GuidanceDiagnostics.from_state(out.gstate)
                                      if plan.law.closed_loop else None),
-                           loads=LoadDiagnostics.from_outputs(out.loads, out.gstate,
-                                                              plan.law.closed_loop))
+                           loads=(LoadDiagnostics.from_outputs(out.loads, out.gstate,
+                                                               plan.law.closed_loop)
+                                  if plan.numerics.track_loads else None))
 
 
 def terminal_result(

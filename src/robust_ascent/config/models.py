@@ -431,6 +431,10 @@ class Config(_Strict):
         for name in LAW_SETTINGS:
             if name not in own:
                 data["guidance"].pop(name, None)
+        if self.attitude.max_alpha_deg is None:  # the q floor qualifies that limit only
+            data["attitude"].pop("alpha_limit_min_q_pa")
+        if not data["attitude"]:
+            del data["attitude"]
         if self.earth.atmosphere != "exponential":
             for name in ("sea_level_density_kgpm3", "scale_height_m"):
                 data["earth"].pop(name)

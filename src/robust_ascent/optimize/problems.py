@@ -32,7 +32,7 @@ from robust_ascent.data.aero_tables import load_aero_table
 from robust_ascent.guidance import law_of
 from robust_ascent.optimize.study import Study, study_bounds
 from robust_ascent.physics.flight import Status
-from robust_ascent.plan import compile_plan
+from robust_ascent.plan import compile_plan, without_loads
 from robust_ascent.simulate import fly
 from robust_ascent.uncertainty import dispersed_inputs, sample_factors
 
@@ -55,19 +55,21 @@ class Evaluation:
     altitude_std_m: np.ndarray  # NaN for deterministic evaluations
     mean_abs_altitude_dev_m: np.ndarray
     miss: np.ndarray  # (P, 3): altitude m, speed m/s, flight-path angle deg (target frame)
-    nominal_ok: np.ndarray  # (P,) bool: ended 'ok' or 'depleted' (misses are meaningful)
+    nominal_ok: np.ndarray  # (P,) bool: completed or depleted (misses are meaningful)
     failed_fraction: np.ndarray  # (P,) of the samples that crashed, stalled or diverged
     nominal_depleted: np.ndarray  # (P,) bool
     success_fraction: np.ndarray  # (P,) of the samples ok within the tolerances (NaN: none)
     sigma_std: np.ndarray  # (P,) spread of robust.sigma_of over the samples that ended ok
     mass_mean_kg: np.ndarray  # (P,) over the samples that ended ok or depleted
     mass_std_kg: np.ndarray
+    nominal_loads: np.ndarray | None = None  # (P, 2): largest q kPa, q |alpha| kPa deg
     reliability: bool = False  # the law has an armed cut-off: the pareto front uses P(success)
     samples: int = 0  # uncertainty samples per design
 
     def violations(self, study: Study) -> np.ndarray:
-        """(P, 3) normalised violations |miss| / tol - 1 (<= 0 is within tolerance), and a
-        fourth column (p - P(success)) / p with a chance constraint."""
+        """(P, 3) normalised violations |miss| / tol - 1 (<= 0 is within tolerance), a
+        column (p - P(success)) / p with a chance constraint, and load / limit - 1 for each
+        load constraint (``Constraints.load_limits``)."""
         tol = study.constraints.tolerances
         scale = np.array([tol.altitude_m, tol.speed_mps, tol.flight_path_angle_deg])
         g = np.abs(self.miss) / scale - 1.0
@@ -76,6 +78,9 @@ class Evaluation:
         if chance is not None and self.samples > 0:  # a deterministic run has no samples
             reached = np.nan_to_num(self.success_fraction, nan=0.0)
             g = np.column_stack([g, (chance - reached) / chance])
+        for j, limit in study.constraints.load_limits():
+            assert self.nominal_loads is not None
+            g = np.column_stack([g, self.nominal_loads[:, j] / limit - 1.0])
         return np.where(self.nominal_ok[:, None], g, FAILED_VIOLATION)
 
     def _robust_objective(self, study: Study) -> np.ndarray:
@@ -145,6 +150,10 @@ class Evaluation:
             tol = study.constraints.tolerances
             scale = np.array([tol.altitude_m, tol.speed_mps, tol.flight_path_angle_deg])
             penalty = study.constraints.penalty_weight * np.sum((self.miss / scale) ** 2, axis=1)
+            for j, limit in study.constraints.load_limits():
+                assert self.nominal_loads is not None
+                over = np.maximum(self.nominal_loads[:, j] / limit - 1.0, 0.0)
+                penalty = penalty + study.constraints.penalty_weight * (over / 0.01) ** 2
             f = f + (penalty + DEPLETED_PENALTY * self.nominal_depleted)[:, None]
         f = np.where(self.nominal_ok[:, None] & np.isfinite(f), f, FAILED_OBJECTIVE)
         return f
@@ -191,6 +200,8 @@ class DesignEvaluator:
                                 aero_table=self.aero_table)
         else:
             plan = compile_plan(self.config, x, aero_table=self.aero_table)
+        if not self.study.constraints.load_limits():
+            plan = without_loads(plan)  # nobody reads them: an attitude evaluation a step saved
         result = fly(plan, self.config)
         self.trajectories += plan.size
         target = self.config.target
@@ -242,6 +253,9 @@ class DesignEvaluator:
             sigma_std=sigma_std,
             mass_mean_kg=np.where(np.isfinite(mass_mean), mass_mean, 0.0),
             mass_std_kg=np.where(np.isfinite(mass_std), mass_std, 0.0),
+            nominal_loads=(None if result.loads is None else np.column_stack([
+                result.loads.max_dynamic_pressure_pa[::width] / 1000.0,
+                result.loads.max_q_alpha_kpa_deg[::width]])),
             reliability=self.reliability,
             samples=n,
         )
@@ -286,7 +300,8 @@ class AscentProblem(Problem):
         n_obj = 2 if evaluator.mode == "pareto" else 1
         chance = (study.constraints.min_success_probability is not None
                   and evaluator.mode != "deterministic")
-        n_constr = (3 + chance) if study.constraints.handling == "feasibility" else 0
+        loads = len(study.constraints.load_limits())
+        n_constr = (3 + chance + loads) if study.constraints.handling == "feasibility" else 0
         if decoder is None:
             super().__init__(n_var=lower.size, n_obj=n_obj, n_ieq_constr=n_constr, xl=lower,
                              xu=upper, requires_kwargs=True)

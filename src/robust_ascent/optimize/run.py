@@ -242,6 +242,9 @@ def design_record(evaluation: Evaluation, i: int, study: Study, mode: str,
         "miss": {name: float(evaluation.miss[i, j]) for j, name in enumerate(MISS_NAMES)},
         "tolerances": study.constraints.tolerances.model_dump(),
     }
+    if evaluation.nominal_loads is not None:
+        record["loads"] = {"max_dynamic_pressure_kpa": float(evaluation.nominal_loads[i, 0]),
+                           "max_q_alpha_kpa_deg": float(evaluation.nominal_loads[i, 1])}
     if mode != "deterministic":
         std = float(evaluation.altitude_std_m[i])
         record["altitude_std_m"] = std if np.isfinite(std) else None

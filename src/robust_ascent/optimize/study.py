@@ -58,6 +58,17 @@ class Constraints(_Strict):
     min_success_probability: float | None = Field(
         None, gt=0, lt=1, description="chance constraint of reliability-based design: "
         "P(success) over the samples >= this (robust and pareto modes)")
+    max_dynamic_pressure_kpa: float | None = Field(
+        None, gt=0, le=1e4, description="load constraint: the nominal flight's largest q "
+        "at most this, kPa")
+    max_q_alpha_kpa_deg: float | None = Field(
+        None, gt=0, le=1e6, description="load constraint: the nominal flight's largest "
+        "q |alpha| at most this, kPa deg")
+
+    def load_limits(self) -> tuple[tuple[int, float], ...]:
+        """(column of Evaluation.nominal_loads, limit) of each load constraint set."""
+        limits = (self.max_dynamic_pressure_kpa, self.max_q_alpha_kpa_deg)
+        return tuple((j, limit) for j, limit in enumerate(limits) if limit is not None)
 
 
 SIGMA_QUANTITIES = ("altitude_m", "speed_mps", "flight_path_angle_deg", "mass_kg",

@@ -150,12 +150,13 @@ NominalBurns = namedtuple("NominalBurns", ["end", "exhaust_speed", "tau_start"])
 T_vac / mdot (0 without thrust) and m / mdot at the segment's start, s."""
 
 Numerics = namedtuple("Numerics", ["method", "step_s", "tolerance", "max_step_s",
-                                   "cycle_rk4_max_s", "hold_gamma_rad"])
+                                   "cycle_rk4_max_s", "hold_gamma_rad", "track_loads"])
 """How eq. (1) is stepped: ``method`` (RK4 or DOPRI5); ``step_s`` the RK4 step, s (for DOPRI5
 the history's row spacing); ``tolerance`` the adaptive method's relative error per step and
 ``max_step_s`` its longest step, s; ``cycle_rk4_max_s`` the longest step between guidance
 cycles that DOPRI5 flies as one RK4 step (0: never); ``hold_gamma_rad`` the heading hold's
-angle (physics.eom)."""
+angle (physics.eom); ``track_loads`` whether ``Outputs.loads`` is measured (an attitude
+evaluation a step, some 7 % of an open-loop flight's time; zeros when not)."""
 
 Outputs = namedtuple("Outputs",
                      ["final", "final_time", "status", "gstate", "history", "history_count",
@@ -324,6 +325,7 @@ def fly_one(i, traj, segs, burns, tables, numerics, out, adaptive):
     steering = law_state(params, gs)  # the law's row and guidance state, passed by value
     env = tables.env
     rhs = segment_rhs(i, 0, traj, segs, holding, env)
+    loads_on = numerics.track_loads
     theta0, _, q0, _, _, _ = attitude(t, s, rhs, steering, tables)
     n_rec = _put_row(record, history, i, n_rec, t, s, theta0, q0)
     # the largest loads so far (LOAD_*) and the last samples (``_tracked``)
@@ -358,7 +360,7 @@ def fly_one(i, traj, segs, burns, tables, numerics, out, adaptive):
                     break
             elif cut_kind != Event.NONE and not vert:
                 te = min(te, cut_armed_at)
-            if restart:
+            if restart and (loads_on or record):
                 theta_now, alpha_now, q_now, _, _, _ = attitude(t, s, rhs, steering, tables)
                 track = _restarted(track, t, theta_now, alpha_now, q_now)
                 if record and 0 < n_rec <= history.shape[1]:
@@ -426,11 +428,14 @@ def fly_one(i, traj, segs, burns, tables, numerics, out, adaptive):
                 else:
                     cut = True
             t_end = t + dt if before(t + dt, te) or cut else te
-            theta_end, alpha_end, q_end, _, _, _ = attitude(t_end, new, rhs, steering, tables)
+            theta_end = alpha_end = q_end = 0.0
+            if loads_on or record:
+                theta_end, alpha_end, q_end, _, _, _ = attitude(t_end, new, rhs, steering,
+                                                                tables)
             if not classical:  # rows inside the step, by its dense output
                 rows = step_count(dt, numerics.step_s)
                 # the loads are sampled the same whether the history is recorded or not
-                dense = _near_peak(track, q_end, q_end * abs(alpha_end))
+                dense = loads_on and _near_peak(track, q_end, q_end * abs(alpha_end))
                 if not record:
                     n_rec += rows - 1
                 for j in range(1, rows if dense or record else 1):
@@ -447,7 +452,8 @@ def fly_one(i, traj, segs, burns, tables, numerics, out, adaptive):
             s = new
             g0 = g1  # NaN unless the step ended with the condition evaluated on its state
             t = t_end
-            track = _tracked(track, t, theta_end, alpha_end, q_end)
+            if loads_on:
+                track = _tracked(track, t, theta_end, alpha_end, q_end)
             n_rec = _put_row(record, history, i, n_rec, t, s, theta_end, q_end)
             code = check_state(s, vert)
             if code != Status.OK or cut:

@@ -25,7 +25,7 @@ from robust_ascent.studies.montecarlo import DrawnHistories, MonteCarloResult, q
 
 OUTCOMES = (
     ("reached", "reached the target", "C2"),
-    ("missed", "ended ok, missed the target", "0.55"),
+    ("missed", "flew to its end, missed the target", "0.55"),
     ("depleted", "ran out of propellant (depleted)", "C1"),
     ("failed", "crashed, stalled or diverged", "C4"),
 )
@@ -204,7 +204,7 @@ def _bins(data: np.ndarray) -> int:
 
 def _final_histogram(mc: MonteCarloResult, config: Config, which: str, kind: np.ndarray,
                      label: str, number: str) -> Any:
-    """The final altitude or speed of the samples that ended ok (reached and missed
+    """The final altitude or speed of the samples that flew to their end (reached and missed
     stacked); a pinned quantity as its miss in a plain unit."""
     plt = pyplot()
 
@@ -245,7 +245,7 @@ def _final_histogram(mc: MonteCarloResult, config: Config, which: str, kind: np.
                    + (" from the target" if pinned else ""))
     left_out = int(np.count_nonzero(~ok))
     head = f"Final {quantity} of the {int(np.count_nonzero(ok))} of {mc.samples} flights " \
-           "that ended ok"
+           "that flew to their end"
     if pinned:
         head += (f": pinned by guidance, all within {np.max(np.abs(data - goal)) / size:.3g} "
                  f"{unit} of the target (tolerance {tolerances[key]:g} "
@@ -261,7 +261,7 @@ def _final_histogram(mc: MonteCarloResult, config: Config, which: str, kind: np.
 
 
 def _propellant_histogram(mc: MonteCarloResult, kind: np.ndarray, label: str) -> Any:
-    """Propellant left aboard at the end of flight (t): the ok flights by outcome, the
+    """Propellant left aboard at the end of flight (t): the completed flights by outcome, the
     depleted ones (none left) as their own bar at 0."""
     plt = pyplot()
 
@@ -276,7 +276,8 @@ def _propellant_histogram(mc: MonteCarloResult, kind: np.ndarray, label: str) ->
     ax.set_xlabel("propellant left aboard at the end of flight [t]")
     ax.set_ylabel("samples")
     ax.set_title(_title(f"Propellant left of the {int(np.count_nonzero(flown))} of "
-                        f"{mc.samples} flights that ended ok or depleted (a depleted flight "
+                        f"{mc.samples} flights that flew to their end or ran dry (a depleted "
+                        "flight "
                         "has none left)", label), fontsize=10)
     _plain_axes(ax)
     ax.legend(fontsize=LEGEND_SIZE)

@@ -100,7 +100,7 @@ def write_montecarlo_outputs(mc: MonteCarloResult, config: Config, folder: Path,
 
 def reached_arrays(mc: MonteCarloResult, config: Config,
                    tolerances: Tolerances) -> dict[str, np.ndarray]:
-    """samples.npz's per-sample verdict: ``reached`` (ended ok within the tolerances), the
+    """samples.npz's per-sample verdict: ``reached`` (flew to its end within the tolerances), the
     misses of the target (``miss_altitude_m``, ``miss_speed_mps``,
     ``miss_flight_path_angle_deg``: final minus target, speed and angle in the target's
     frame ``velocity_frame``) and the tolerances used (``tolerance_*``, the same units)."""

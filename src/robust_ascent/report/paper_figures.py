@@ -311,8 +311,8 @@ def figure_captions(rep: Reproduction) -> dict[str, str]:
         kind = outcomes_for(rep.montecarlo[name], config)
         ok = int(np.count_nonzero((kind == "reached") | (kind == "missed")))
         stacked = (f"stacked by outcome ({counts_text(kind)})" if ok == mc.samples else
-                   f"stacked by outcome; the {mc.samples - ok} that did not end ok are not "
-                   f"shown ({counts_text(kind)})")
+                   f"stacked by outcome; the {mc.samples - ok} that did not fly to their end "
+                   f"are not shown ({counts_text(kind)})")
         for stem, quantity, goal in (("altitude", "altitude", km),
                                      ("speed", f"{word} speed (the target's frame)", speed)):
             file = f"histogram_{stem}_{name}.png"
@@ -322,8 +322,8 @@ def figure_captions(rep: Reproduction) -> dict[str, str]:
                                   "the same samples), not drawn again.")
             else:
                 captions[file] = (f"Final {quantity} of the {ok} samples of the {design} that "
-                                  f"end ok, {stacked}; dashed: the target, {goal}; red: the "
-                                  "mean.")
+                                  f"flew to their end, {stacked}; dashed: the target, {goal}; "
+                                  "red: the mean.")
     feasible = [r["design"] for r in rows if r["feasible"]]
     captions["fig10_final_masses.png"] = (
         "Figure 10: final masses (from 0 t, values on the bars) of this run's designs, of the "

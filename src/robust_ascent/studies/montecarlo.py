@@ -80,7 +80,7 @@ class MonteCarloResult:
     summary: dict[str, Any] = field(default_factory=dict)
     propellant_left_kg: np.ndarray | None = None  # (N,) aboard at the end of flight
     tolerances: Tolerances = field(default_factory=Tolerances)  # what "reached" allows
-    reached: np.ndarray | None = None  # (N,) bool: ended ok within the tolerances
+    reached: np.ndarray | None = None  # (N,) bool: completed within the tolerances
     misses: np.ndarray | None = None  # (N, 3): h_f - h* (m), V_f - V* (m/s), gamma_f - gamma*
     # (deg), speed and angle in the target's velocity frame (SimulationResult.target_misses)
 
@@ -202,7 +202,7 @@ def run_montecarlo(
     """Fly ``design`` (default: the law's basic design) under ``samples`` dispersions.
 
     The design is a row of the configuration's guidance law's variables. A sample succeeds
-    when it ends 'ok' within ``tolerances`` (default: the paper's 1 km, 10 m/s, 0.1 deg) of
+    when it flies to its end within ``tolerances`` (default: the mission's) of
     every target; the summary gives the fraction with its Wilson 95 % interval, and the
     reserve at ``probability``. ``payload_search`` adds the payload capability at that
     probability, found on the same samples (robust_ascent.studies.reliability).
@@ -383,9 +383,10 @@ def describe(values: np.ndarray, target: float | None) -> dict[str, Any]:
 def summarize(mc: MonteCarloResult, config: Config,
               tolerances: Tolerances | None = None,
               probability: float = DEFAULT_PROBABILITY) -> dict[str, Any]:
-    """The JSON summary of ``ascent montecarlo``; statistics over the samples that ended ok.
+    """The JSON summary of ``ascent montecarlo``; statistics over the samples that flew to
+    their end of flight (``SimulationResult.completed``).
 
-    ``success`` counts the samples that ended ok within ``tolerances`` of the targets, with
+    ``success`` counts the samples that completed within ``tolerances`` of the targets, with
     the Wilson 95 % interval; ``reached`` gives the statistics over those samples alone;
     ``reserve`` the propellant left and the flight performance reserve at ``probability``
     (robust_ascent.studies.reliability).

@@ -5,9 +5,9 @@ performance reserve, the samples a probability needs, and the payload capability
   succession, and statistical inference", JASA 22, 1927), which keeps its coverage near 0 and
   1 where the normal approximation fails.
 - The reserve: the propellant left at the end of flight, sample by sample, over the flights
-  that ended ok or depleted (a depleted flight has none left); its low quantiles and the flight
-  performance reserve FPR = nominal propellant left - its (1 - p) quantile, the Monte Carlo
-  reading of the reserve launch vehicle performance analysis carries (Hanson, Pinson and
+  that flew to their end or ran dry (a depleted flight has none left); its low quantiles and
+  the flight performance reserve FPR = nominal propellant left - its (1 - p) quantile, the
+  Monte Carlo reading of the reserve launch vehicle performance analysis carries (Hanson, Pinson and
   Beard, "Calculating launch vehicle flight performance reserve", AIAA GNC 2011), with
   p = 99.865 % by default, the one-sided 3-sigma convention.
 - Samples that show P(success) >= p at confidence c with no failure: n = ln(1 - c) / ln(p)
@@ -58,7 +58,7 @@ def samples_for_confidence(probability: float, confidence: float = DEFAULT_CONFI
 
 def reserve_statistics(left_kg: np.ndarray, nominal_kg: float,
                        probability: float = DEFAULT_PROBABILITY) -> dict[str, Any]:
-    """The propellant-left distribution (kg, one entry per sample that ended ok or depleted)
+    """The propellant-left distribution (kg, one entry per sample that flew to their end or ran dry)
     and the flight performance reserve at ``probability``."""
     x = np.asarray(left_kg, dtype=float)
     x = x[np.isfinite(x)]
