@@ -137,3 +137,25 @@ def test_angle_of_attack_limits_hold_where_they_apply(closed_loop):
     assert np.max(np.abs(table["angle_of_attack_deg"][dense])) <= 2.0 + 1e-9
     assert np.max(np.abs(table["angle_of_attack_deg"][~dense])) > 2.0
     assert math.isfinite(alpha.mass_kg[0])
+
+
+def test_rows_are_counted_once_where_the_loads_sample_inside_steps(closed_loop):
+    """The loads sample the dense output near their peaks whether or not the history is
+    recorded; the rows counted without a history are the rows a recorded one holds."""
+    from robust_ascent.plan import compile_plan, run_kernel
+
+    plan = compile_plan(closed_loop, DESIGN)
+    counted = run_kernel(plan).history_count[0]
+    recorded = run_kernel(plan, history=True)
+    assert counted == recorded.history_count[0]
+    assert np.array_equal(run_kernel(plan).loads, recorded.loads)
+
+
+def test_an_alpha_floor_without_its_limit_is_refused():
+    from robust_ascent.config import parse_config
+    from robust_ascent.config.io import default_config_text
+    from robust_ascent.errors import ConfigError
+
+    text = default_config_text() + "\n[attitude]\nalpha_limit_min_q_pa = 500.0\n"
+    with pytest.raises((ConfigError, ValueError), match="alpha_limit_min_q_pa only qualifies"):
+        parse_config(text)

@@ -298,7 +298,7 @@ def run_kernel(plan: FlightPlan, *, history: bool = False, threads: int | None =
                ) -> flight.Outputs:
     """The raw kernel outputs (``physics.flight.Outputs``): final states (N, 7), final times,
     status codes, guidance states, and the history buffer with each trajectory's row count
-    (a (1, 0, 9) stub without history).
+    (a (1, 0, flight.HISTORY_WIDTH) stub without history).
 
     ``threads`` caps numba's threads for this call (restored afterwards).
     """

@@ -88,10 +88,10 @@ class GuidanceDiagnostics:
 @dataclass(frozen=True)
 class LoadDiagnostics:
     """The largest loads and attitude motion of each flight (N,), over its integration steps'
-    ends (physics.flight.LOAD_*): dynamic pressure and its time, |angle of attack| flown,
-    q |alpha|, the pitch rate (averaged over each step) and the largest step of a guided
-    command at a guidance cycle (0 for an open-loop law; with an attitude-rate limit it is
-    flown as a ramp, not a step)."""
+    ends and, near the peaks, its history rows (physics.flight.LOAD_*): dynamic pressure and
+    its time, |angle of attack| flown, q |alpha|, the pitch rate (over each sample interval)
+    and the largest step of a guided command at a guidance cycle (0 for an open-loop law;
+    with an attitude-rate limit it is flown as a ramp, not a step)."""
 
     max_dynamic_pressure_pa: np.ndarray
     max_dynamic_pressure_time_s: np.ndarray

@@ -168,7 +168,7 @@ def guidance_line(diagnostics: dict) -> str:
             f"{diagnostics['clipped_cycles']} clipped (more than straight-up thrust asked), "
             f"{diagnostics['unconverged_cycles']} with time-to-go unconverged")
     if diagnostics["unconverged_cycles"]:
-        text += " (the last converged solution flew on)"
+        text += " (the last converged solution flew on, where there was one)"
     return text
 
 

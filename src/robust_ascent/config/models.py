@@ -410,6 +410,14 @@ class Attitude(_Strict):
     max_q_alpha_kpa_deg: float | None = Field(
         None, gt=0, le=1e5, description="kPa deg: q |angle of attack| at most this")
 
+    @model_validator(mode="after")
+    def _floor_qualifies_a_limit(self) -> Attitude:
+        # a default value is let through: a dumped configuration reloads as it was
+        if self.alpha_limit_min_q_pa != 0.0 and self.max_alpha_deg is None:
+            raise ValueError("alpha_limit_min_q_pa only qualifies max_alpha_deg: set "
+                             "max_alpha_deg too, or remove it")
+        return self
+
 
 class Config(_Strict):
     """A whole run configuration: the vehicle, its mission, the Earth model and numerics."""

@@ -99,7 +99,7 @@ def attitude(t_s, s, rhs, law_state, tables):
         return theta, 0.0, q, pressure, density, sound
     commanded = theta - gamma
     alpha = flown_alpha_rad(commanded, q, rhs)
-    if alpha != commanded:
+    if alpha != commanded and commanded == commanded:  # clipped (not NaN)
         theta = gamma + alpha
     return theta, alpha, q, pressure, density, sound
 

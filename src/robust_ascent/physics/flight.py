@@ -91,7 +91,8 @@ class Status(IntEnum):
 
 STATUS_NAMES = tuple(status.name.lower() for status in Status)
 STATUS_MESSAGES = {
-    Status.OK: "flew to its end of flight: its cut-off, or tf",
+    Status.OK: "flew to its end of flight (its cut-off, or tf) on target within "
+               "mission.tolerances",
     Status.CRASHED: "altitude fell below zero",
     Status.STALLED: "speed fell below MIN_SPEED_MPS after the vertical rise (eq. 1 divides "
                     "by V)",
@@ -120,7 +121,8 @@ PITCH_COLUMN = 8
 Q_COLUMN = 9
 HISTORY_WIDTH = len(HISTORY_COLUMNS)
 
-# Columns of Outputs.loads: the largest values over the flight's step ends
+# Columns of Outputs.loads: the largest values over the flight's step ends (and, near the
+# peaks, its history rows: LOAD_DENSE_*)
 LOAD_MAX_Q = 0  # dynamic pressure, Pa
 LOAD_MAX_Q_TIME = 1  # its time, s
 LOAD_MAX_ALPHA = 2  # |angle of attack| flown, rad (the vertical rise's is 0)
@@ -263,7 +265,7 @@ def _near_peak(track, q_end, q_alpha_end):
     q = max(track[7], q_end)
     q_alpha = max(track[8], q_alpha_end)
     return q > LOAD_DENSE_Q_PA and (q >= LOAD_DENSE_FRACTION * track[0]
-                                    or q_alpha >= LOAD_DENSE_FRACTION * track[3])
+                                    or q_alpha > LOAD_DENSE_FRACTION * track[3])
 
 
 @inline_kernel
@@ -446,7 +448,9 @@ def fly_one(i, traj, segs, burns, tables, numerics, out, adaptive):
                                                                     tables)
                     if dense:
                         track = _tracked(track, t_row, theta_row, alpha_row, q_row)
-                    n_rec = _put_row(record, history, i, n_rec, t_row, s_row, theta_row, q_row)
+                    if record:  # (unrecorded rows were counted above)
+                        n_rec = _put_row(record, history, i, n_rec, t_row, s_row, theta_row,
+                                         q_row)
             if fresh:
                 k1 = k7  # first same as last: the next step's first stage
             s = new

@@ -119,14 +119,17 @@ def commanded_pitch_rad(t_s: float, gstate: np.ndarray) -> float:
     if t_s < end:
         start = gstate[GS_T_CYCLE]
         theta += gstate[GS_BLEND_OFFSET] * (end - t_s) / (end - start)
+        theta = min(max(theta, -0.5 * math.pi), 0.5 * math.pi)
     return theta
 
 
 @inline_kernel
 def blend(t_s: float, flown_rad: float, params: np.ndarray, gstate: np.ndarray) -> None:
-    """After a new solution at t: record the step from the pitch flown until now to the
-    solution's, and with an attitude-rate limit (CL_RATE_LIMIT > 0) fly it as a ramp at that
-    rate instead of a step: the offset fades linearly to zero by t + |step| / rate."""
+    """After a new solution at t: record the step from the pitch commanded until now
+    (``flown_rad``, before any angle-of-attack limit) to the solution's, and with an
+    attitude-rate limit (CL_RATE_LIMIT > 0) fly it as a ramp instead of a step: the offset
+    fades linearly to zero by t + |step| / rate, so the pitch moves at that rate plus the
+    solution's own."""
     step = flown_rad - solution_pitch_rad(t_s, gstate)
     gstate[GS_LARGEST_STEP] = max(gstate[GS_LARGEST_STEP], abs(step))
     rate = params[CL_RATE_LIMIT]

@@ -31,7 +31,7 @@ OUTCOMES = (
 )
 """How a sample ended (key, legend words, colour), in drawing order."""
 PINNED_FRACTION = 1e-3
-"""A final quantity whose spread over the ok flights is below this fraction of the study's
+"""A final quantity whose spread over the completed flights is below this fraction of the study's
 tolerance on it is pinned (by guidance): its histogram would show rounding noise."""
 UNBURNT_RELEVANT_KG = 100.0
 """Propellant left (kg) above which a propellant histogram says something (a law without a
