@@ -395,15 +395,15 @@ def summarize(mc: MonteCarloResult, config: Config,
     ok = mc.result.completed
     reached = mc.result.reached(config.target, tolerances)
     count = int(np.count_nonzero(reached))
+    statuses = dict(sorted(mc.result.status_counts().items()))
     summary: dict[str, Any] = {
         "samples": mc.samples,
         "seed": mc.seed,
         "sampler": mc.sampler,
         "failed": int(np.count_nonzero(~ok)),
-        "failed_by_status": {name: count for name, count
-                             in sorted(mc.result.status_counts().items())
+        "failed_by_status": {name: n for name, n in statuses.items()
                              if name not in COMPLETED_NAMES},
-        "status": dict(sorted(mc.result.status_counts().items())),
+        "status": statuses,
         "law": mc.law.name,
         "design": mc.law.design_dict(mc.design),
         "velocity_frame": config.target.velocity_frame,
