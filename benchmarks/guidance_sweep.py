@@ -5,8 +5,9 @@ any ends 'ok' off target (docs/model.md, "Guidance sweep").
     python benchmarks/guidance_sweep.py --quick    # the reduced sweep the test suite flies
 
 Targets: state targets at 150-400 km from 3500 m/s to beyond reach, orbit targets up to
-200 x 1000 km, inclinations 28.5-60 deg; both packaged vehicles; guidance cycles 0.5-8 s and
-terminal freezes 0-120 s. Each case is one nominal flight of the vehicle's default design;
+200 x 1000 km, inclinations 28.5-60 deg, target planes (a node: guidance steers out of plane)
+with injection at perigee or free (an argument of perigee); the three packaged vehicles;
+guidance cycles 0.5-8 s and terminal freezes 0-120 s. Each case is one nominal flight of the vehicle's default design;
 the table counts the statuses and the largest misses of the flights that ended 'ok'.
 """
 
@@ -34,7 +35,11 @@ ORBITS_KM = ((200.0, 200.0), (200.0, 500.0), (200.0, 1000.0))
 INCLINATIONS_DEG = (28.5, 40.0, 60.0)
 CYCLES_S = (0.5, 2.0, 8.0)
 FREEZES_S = (0.0, 5.0, 120.0)
-VEHICLES = ("default", "delta-iii")
+PLANE_INCLINATIONS_DEG = (28.5, 40.0, 60.0)
+PLANE_OFFSET_DEG = 0.5
+"""A target plane's node is put this far from the plane through the launch site at lift-off
+(ascending there), so that guidance has a plane error to remove."""
+VEHICLES = ("default", "delta-iii", "delta-iii-gto")
 
 
 @dataclass(frozen=True)
@@ -57,6 +62,8 @@ def _edited(config: Config, section: str, fields: dict[str, Any]) -> Config:
         node.clear()  # a state target replaces an orbit target and the other way round
         if "inclination_deg" in fields.get("orbit", {}):
             data["mission"].pop("launch_azimuth_deg", None)  # the inclination sets it
+        if "node_deg" in fields.get("orbit", {}):
+            data["mission"].setdefault("launch_right_ascension_deg", 0.0)
     node.update(fields)
     return Config.model_validate(data)
 
@@ -76,7 +83,29 @@ def targets(quick: bool) -> list[tuple[str, str, dict[str, Any]]]:
             orbit["inclination_deg"] = inc
         words = f"orbit {perigee:g} x {apogee:g} km" + ("" if inc is None else f", i {inc:g} deg")
         out.append((words, "mission.target", {"orbit": orbit}))
+    for (perigee, apogee), inc, free in itertools.product(
+            ORBITS_KM[1:] if not quick else ORBITS_KM[-1:],
+            PLANE_INCLINATIONS_DEG if not quick else (40.0,), (False, True)):
+        node, site_u = _plane_through_the_site(inc)
+        orbit = {"perigee_altitude_m": perigee * 1e3, "apogee_altitude_m": apogee * 1e3,
+                 "inclination_deg": inc, "node_deg": (node + PLANE_OFFSET_DEG) % 360.0}
+        if free:
+            orbit["argument_of_perigee_deg"] = (site_u + 25.0) % 360.0
+        words = (f"plane {perigee:g} x {apogee:g} km, i {inc:g} deg"
+                 + (", free injection" if free else ""))
+        out.append((words, "mission.target", {"orbit": orbit}))
     return out
+
+
+def _plane_through_the_site(inclination_deg: float) -> tuple[float, float]:
+    """(node, the site's argument of latitude), deg, of the plane of this inclination through
+    the launch site at lift-off (latitude 28.5 deg, right ascension 0), on its ascending
+    pass: sin(lat) = sin(i) sin(u), and the site's right ascension less the node is
+    atan2(cos(i) sin(u), cos(u))."""
+    lat, inc = np.radians(28.5), np.radians(inclination_deg)
+    u = np.arcsin(min(1.0, np.sin(lat) / np.sin(inc)))
+    return float(np.degrees(-np.arctan2(np.cos(inc) * np.sin(u), np.cos(u))) % 360.0), \
+        float(np.degrees(u))
 
 
 def fly_case(config: Config) -> tuple[str, np.ndarray, float]:

@@ -15,7 +15,9 @@ from robust_ascent.studies.phrasing import number_text as number
 FINAL_KEYS = {"propellant_left_kg", "time_s", "altitude_m", "speed_mps", "flight_path_angle_deg",
               "inertial_speed_mps", "inertial_flight_path_angle_deg", "heading_deg",
               "longitude_deg", "latitude_deg", "mass_kg"}
-ORBIT_KEYS = {"perigee_altitude_km", "apogee_altitude_km", "eccentricity", "inclination_deg"}
+ORBIT_KEYS = {"perigee_altitude_km", "apogee_altitude_km", "eccentricity", "inclination_deg",
+              "semi_major_axis_km", "argument_of_perigee_deg", "true_anomaly_deg"}
+"""The node is given only with mission.launch_right_ascension_deg (tests/test_delta_iii_gto)."""
 
 
 def test_config_show_prints_the_default(capsys):

@@ -9,7 +9,7 @@ import math
 import numpy as np
 import pytest
 
-from robust_ascent.config import with_law
+from robust_ascent.config import load_config, with_law
 from robust_ascent.config.models import Guidance, Target
 from robust_ascent.errors import DesignError
 from robust_ascent.guidance import LAWS, law_named
@@ -102,7 +102,8 @@ def test_closed_loop_pitch_by_hand():
 
 # --- the registry -----------------------------------------------------------------------------
 def test_every_law_declares_its_design_once(config):
-    assert list(LAWS) == ["paper", "paper-final-pitch", "linear-tangent", "closed-loop"]
+    assert list(LAWS) == ["paper", "paper-final-pitch", "linear-tangent", "closed-loop",
+                          "closed-loop-tabulated"]
     assert LAWS["paper"].design_names == ("t1_s", "tf_s", "theta1_deg")
     assert LAWS["closed-loop"].design_names == ("t1_s", "theta1_deg")
     for law in LAWS.values():
@@ -278,3 +279,29 @@ def test_a_relative_target_is_refused_for_closed_loop(config):
     data["guidance"] = {"law": "closed-loop"}
     with pytest.raises(ValidationError, match="needs an inertial target"):
         type(config).model_validate(data)
+
+
+def test_tabulated_first_arc_by_hand():
+    """closed-loop-tabulated's first arc: 90 deg at t0, the nodes' pitch at a quarter, half
+    and three quarters of [t0, t1], theta1 at t1, linear in time between (hand values)."""
+    law = LAWS["closed-loop-tabulated"]
+    config = with_law(load_config(), "closed-loop-tabulated")
+    t0 = config.mission.vertical_rise_s  # 10 s
+    design = np.array([[150.0, 60.0, 40.0, 32.0, 27.0]])
+    params = law.flight(design, config).parameters[0]
+    state = np.zeros(peg.GS_SIZE)
+    for t, expected in ((t0, 90.0), (t0 + 17.5, 75.0), (45.0, 60.0), (80.0, 40.0),
+                        (97.5, 36.0), (115.0, 32.0), (150.0, 27.0)):
+        got = kernel.pitch_angle_rad(kernel.CLOSED_LOOP, params, state, t) / D2R
+        assert got == pytest.approx(expected, abs=1e-12), t
+    events = law.flight(design, config).pitch_events_s[0]
+    assert set(np.round(events, 9)) >= {45.0, 80.0, 115.0}  # steps end on the kinks
+
+
+def test_tabulated_first_arc_flies_and_checks_its_nodes():
+    config = with_law(load_config(), "closed-loop-tabulated")
+    result = simulate(config, [[153.55, 62.01, 38.25, 33.27, 27.87]])
+    assert result.status == ["ok"]
+    assert result.mass_kg[0] > 158_500.0  # benchmarks/paper_tabulated_study.toml: 158 590 kg
+    with pytest.raises(DesignError, match="theta_q2_deg = 95"):
+        LAWS["closed-loop-tabulated"].flight([[150.0, 60.0, 95.0, 30.0, 27.0]], config)

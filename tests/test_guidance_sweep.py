@@ -32,7 +32,7 @@ def test_every_status_says_why(cases):
     but beyond the tolerances; 'unconverged': cut more than 1 s from the prediction;
     'depleted': out of reach (the vehicle's best is about 7825 m/s). Nothing crashes or
     diverges in the sweep, and no flight is 'ok' off target."""
-    assert len(cases) == 2 * 12 * 4  # vehicles x targets x (cycle, freeze)
+    assert len(cases) == 3 * 14 * 4  # vehicles x targets x (cycle, freeze)
     for case in cases:
         where = (case.vehicle, case.target, case.cycle_s, case.freeze_s, case.misses,
                  case.cutoff_offset_s)

@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 
 from robust_ascent.errors import DesignError
-from robust_ascent.flight_end import FLIGHT_ENDS
+from robust_ascent.flight_end import FLIGHT_ENDS, target_energy
 from robust_ascent.physics import guidance as kernel
 from robust_ascent.physics import peg
 from robust_ascent.physics.events import Event
@@ -181,12 +181,16 @@ class GuidanceLaw:
         x = self.as_designs(designs)
         self.validate(x, config)
         return LawFlight(
-            designs=x, code=self.code,
+            designs=x, code=self.kernel_code(config),
             parameters=_padded(self._parameters(x, config), self.name),
             pitch_events_s=self._pitch_events_s(x, config),
             staging_time_s=self._staging_time_s(x, config),
             final_time_s=self._final_time_s(x),
             cutoff=np.ascontiguousarray(self._cutoff(x, config)))
+
+    def kernel_code(self, config: Any) -> int:
+        """The kernel's code for this law flown with ``config`` (physics.guidance)."""
+        return self.code
 
     def _parameters(self, designs: np.ndarray, config: Any) -> np.ndarray:
         """(N, P) the kernel's parameter rows (physics.guidance)."""
@@ -354,13 +358,17 @@ class ClosedLoop(GuidanceLaw):
     code = kernel.CLOSED_LOOP
     variables: tuple[DesignVariable, ...] = (
         _T1, DesignVariable("theta1_deg", "deg", 15.0, 40.0, "pitch at t1 (eq. 2)"))
-    settings = ("cycle_s", "terminal_freeze_s", "handover_delay_s", "cutoff_agreement_s")
+    settings = ("cycle_s", "terminal_freeze_s", "handover_delay_s", "cutoff_agreement_s",
+                "radial_model")
     closed_loop = True
     needs_inertial_target = True
     summary = "eq. (2)'s first arc, then PEG-family explicit guidance with cut-off on target"
 
+    def _t1(self, designs: np.ndarray) -> np.ndarray:
+        return designs[:, self.design_names.index("t1_s")]
+
     def rules(self, designs: np.ndarray, config: Any) -> list[tuple[np.ndarray, str, str]]:
-        t1 = designs[:, 0]
+        t1 = self._t1(designs)
         delay = config.guidance.handover_delay_s
         with np.errstate(invalid="ignore"):
             stop = nominal_last_stop_s(config.vehicle.elements, t1)
@@ -376,9 +384,10 @@ class ClosedLoop(GuidanceLaw):
         gamma = math.radians(target.flight_path_angle_deg)
         p = np.zeros((n, peg.CL_SIZE))
         p[:, peg.CL_T0] = config.mission.vertical_rise_s
-        p[:, peg.CL_T1] = designs[:, 0]
-        p[:, peg.CL_THETA1] = np.radians(designs[:, 1])
-        p[:, peg.CL_HANDOVER] = designs[:, 0] + settings.handover_delay_s
+        t1 = self._t1(designs)
+        p[:, peg.CL_T1] = t1
+        p[:, peg.CL_THETA1] = np.radians(designs[:, self.design_names.index("theta1_deg")])
+        p[:, peg.CL_HANDOVER] = t1 + settings.handover_delay_s
         p[:, peg.CL_TARGET_RADIUS] = config.earth.radius_m + target.altitude_m
         p[:, peg.CL_TARGET_RADIAL_SPEED] = target.speed_mps * math.sin(gamma)
         p[:, peg.CL_TARGET_HORIZONTAL_SPEED] = target.speed_mps * math.cos(gamma)
@@ -387,21 +396,94 @@ class ClosedLoop(GuidanceLaw):
         p[:, peg.CL_AGREEMENT] = settings.cutoff_agreement_s
         rate = config.attitude.max_rate_dps
         p[:, peg.CL_RATE_LIMIT] = 0.0 if rate is None else math.radians(rate)
+        p[:, peg.CL_GRAVITY_INTEGRATED] = float(settings.radial_model == "integrated")
+        orbit = config.mission.target.orbit
+        normal = None if orbit is None else orbit.plane_normal()
+        if normal is not None:
+            p[:, peg.CL_NORMAL_X:peg.CL_NORMAL_Z + 1] = normal
+            p[:, peg.CL_SIDEREAL_OFFSET] = config.sidereal_offset_rad
+            if orbit.free_injection:
+                r_p, r_a = orbit.radii_m(config.earth.radius_m)
+                e = (r_a - r_p) / (r_a + r_p)
+                p[:, peg.CL_ORBIT] = 1.0
+                p[:, peg.CL_SEMI_LATUS] = 0.5 * (r_p + r_a) * (1.0 - e * e)
+                p[:, peg.CL_ECCENTRICITY] = e
+                p[:, peg.CL_PERIGEE_ARGUMENT] = math.radians(orbit.argument_of_perigee_deg)
         return p
+
+    def kernel_code(self, config: Any) -> int:
+        """CLOSED_LOOP_3D where the target has a plane (an orbit with a node): guidance then
+        steers out of the launch plane."""
+        orbit = config.mission.target.orbit
+        if orbit is not None and orbit.plane_normal() is not None:
+            return kernel.CLOSED_LOOP_3D
+        return self.code
 
     def _pitch_events_s(self, designs: np.ndarray, config: Any) -> np.ndarray:
         """t0, t1 and the handover."""
         n = designs.shape[0]
-        return np.stack([np.full(n, config.mission.vertical_rise_s), designs[:, 0],
-                         designs[:, 0] + config.guidance.handover_delay_s], axis=1)
+        t1 = self._t1(designs)
+        return np.stack([np.full(n, config.mission.vertical_rise_s), t1,
+                         t1 + config.guidance.handover_delay_s], axis=1)
 
     def _cutoff(self, designs: np.ndarray, config: Any) -> np.ndarray:
-        """Guidance cuts the engines at the target's inertial speed, watched from handover."""
+        """Guidance cuts the engines at the target's inertial speed, watched from handover;
+        at the orbit's energy where the injection point is free."""
         out = np.zeros((designs.shape[0], CUTOFF_SIZE))
-        out[:, CUTOFF_KIND] = Event.SPEED_INERTIAL
-        out[:, CUTOFF_VALUE] = config.target.speed_mps
-        out[:, CUTOFF_ARMED_AT] = designs[:, 0] + config.guidance.handover_delay_s
+        orbit = config.mission.target.orbit
+        if orbit is not None and orbit.free_injection:
+            out[:, CUTOFF_KIND] = Event.ENERGY
+            out[:, CUTOFF_VALUE] = target_energy(config)
+        else:
+            out[:, CUTOFF_KIND] = Event.SPEED_INERTIAL
+            out[:, CUTOFF_VALUE] = config.target.speed_mps
+        out[:, CUTOFF_ARMED_AT] = self._t1(designs) + config.guidance.handover_delay_s
         return out
+
+
+_ARC_FRACTIONS = (0.25, 0.5, 0.75)
+
+
+@registered
+class ClosedLoopTabulated(ClosedLoop):
+    """``closed-loop`` with a tabulated first arc: the pitch at a quarter, half and three
+    quarters of [t0, t1] and at t1 are design variables, linear in time between them (and from
+    90 deg at t0); design [t1_s, theta_q1_deg, theta_q2_deg, theta_q3_deg, theta1_deg]. The
+    defaults are eq. (2)'s arc of the mission's basic t1 and theta1 at those times."""
+
+    name = "closed-loop-tabulated"
+    variables: tuple[DesignVariable, ...] = (
+        _T1,
+        DesignVariable("theta_q1_deg", "deg", 50.0, 90.0,
+                       "pitch at t0 + (t1 - t0) / 4", default=61.74),
+        DesignVariable("theta_q2_deg", "deg", 30.0, 80.0,
+                       "pitch at t0 + (t1 - t0) / 2", default=41.51),
+        DesignVariable("theta_q3_deg", "deg", 20.0, 60.0,
+                       "pitch at t0 + 3 (t1 - t0) / 4", default=29.37),
+        DesignVariable("theta1_deg", "deg", 15.0, 40.0, "pitch at t1"))
+    summary = ("a tabulated first arc (pitch at 1/4, 1/2, 3/4 of it and at t1), then "
+               "PEG-family explicit guidance with cut-off on target")
+
+    def rules(self, designs: np.ndarray, config: Any) -> list[tuple[np.ndarray, str, str]]:
+        nodes = [(designs[:, j], name) for j, name in enumerate(self.design_names)
+                 if name.startswith("theta_q")]
+        return [*super().rules(designs, config),
+                *(((value < 0) | (value > 90), name, "must be within 0-90 deg")
+                  for value, name in nodes)]
+
+    def _parameters(self, designs: np.ndarray, config: Any) -> np.ndarray:
+        p = super()._parameters(designs, config)
+        p[:, peg.CL_ARC_NODES] = len(_ARC_FRACTIONS)
+        p[:, peg.CL_ARC_PITCH:peg.CL_ARC_PITCH + len(_ARC_FRACTIONS)] = np.radians(
+            designs[:, 1:4])
+        return p
+
+    def _pitch_events_s(self, designs: np.ndarray, config: Any) -> np.ndarray:
+        """t0, t1, the handover and the nodes (kinks of the arc)."""
+        t0 = config.mission.vertical_rise_s
+        t1 = self._t1(designs)
+        nodes = np.stack([t0 + f * (t1 - t0) for f in _ARC_FRACTIONS], axis=1)
+        return np.column_stack([super()._pitch_events_s(designs, config), nodes])
 
 
 def law_named(name: str) -> GuidanceLaw:

@@ -22,6 +22,7 @@ from robust_ascent.errors import ConfigError
 from robust_ascent.flight_end import FLIGHT_ENDS
 from robust_ascent.guidance import GuidanceLaw, LawFlight, law_of
 from robust_ascent.physics import flight, peg, state
+from robust_ascent.physics import guidance as kernel_guidance
 from robust_ascent.physics.atmosphere import exponential_table
 from robust_ascent.physics.orbit import cartesian_state, inertial_velocity, orbit_elements
 from robust_ascent.physics.propulsion import mass_flow_kgps
@@ -162,6 +163,7 @@ def compile_plan(
         launch_azimuth_deg = (
             target_azimuth_deg(config, law, x, aero_table)
             if orbit is not None and orbit.inclination_deg is not None
+            and answer.code != kernel_guidance.CLOSED_LOOP_3D  # it steers into the plane
             else np.full(n, config.launch_azimuth_deg))
     aero = aero_table or load_aero_table(config.vehicle.aerodynamics.table)
     scale = np.ones((n, 2)) if aero_scale is None else np.ascontiguousarray(aero_scale, float)

@@ -12,7 +12,14 @@ from robust_ascent.config.models import Config, Target, Tolerances
 from robust_ascent.guidance import PAPER_PITCH_PROGRAM, GuidanceLaw
 from robust_ascent.jsonable import json_float
 from robust_ascent.physics import flight, peg
-from robust_ascent.physics.orbit import cartesian_state, inertial_velocity, orbit_elements
+from robust_ascent.physics.orbit import (
+    argument_of_latitude_rad,
+    cartesian_state,
+    inertial_velocity,
+    orbit_elements,
+    orbit_state_at,
+    to_inertial,
+)
 from robust_ascent.physics.state import MASS
 from robust_ascent.plan import ElementArrays, FlightPlan, compile_plan, run_kernel
 
@@ -43,7 +50,8 @@ class TrajectoryHistory:
             "latitude_deg": np.degrees(d[:, 2]),
             "mass_kg": d[:, 7],
             "pitch_deg": np.degrees(pitch),
-            "angle_of_attack_deg": np.degrees(np.where(d[:, 0] <= 0.0, 0.0, pitch - gamma)),
+            "angle_of_attack_deg": np.degrees(d[:, flight.ALPHA_COLUMN]),
+            "yaw_deg": np.degrees(d[:, flight.YAW_COLUMN]),
             "dynamic_pressure_pa": d[:, flight.Q_COLUMN],
         }
 
@@ -52,37 +60,37 @@ class TrajectoryHistory:
 class GuidanceDiagnostics:
     """What a guided law's cycles did, per trajectory (N,): cycles solved, cycles whose
     command asked for more than straight-up thrust and was clipped, cycles whose time-to-go
-    iteration ended unconverged (its command flown all the same), and the iterations of the
-    last cycle."""
+    iteration ended unconverged (the last converged solution flown on), the iterations of the
+    last cycle, and the cycles skipped across a staging off its nominal time (held: the
+    sensed acceleration was not the nominal burn's)."""
 
     cycles: np.ndarray
     clipped_cycles: np.ndarray
     unconverged_cycles: np.ndarray
     last_iterations: np.ndarray
+    held_cycles: np.ndarray
 
-    NAMES = ("cycles", "clipped_cycles", "unconverged_cycles", "last_iterations")
+    NAMES = ("cycles", "clipped_cycles", "unconverged_cycles", "last_iterations",
+             "held_cycles")
 
     @classmethod
     def from_state(cls, gstate: np.ndarray) -> GuidanceDiagnostics:
         """From the kernel's final guidance states (N, physics.peg.GS_SIZE)."""
         return cls.from_columns(gstate[:, [peg.GS_CYCLES, peg.GS_SATURATED, peg.GS_UNCONVERGED,
-                                           peg.GS_ITERATIONS]])
+                                           peg.GS_ITERATIONS, peg.GS_HELD]])
 
     @classmethod
     def from_columns(cls, columns: np.ndarray) -> GuidanceDiagnostics:
-        """From an (N, 4) array of the NAMES columns (``columns()``)."""
+        """From an (N, 5) array of the NAMES columns (``columns()``)."""
         c = np.asarray(columns).astype(np.int64)
-        return cls(c[:, 0], c[:, 1], c[:, 2], c[:, 3])
+        return cls(*(c[:, j] for j in range(len(cls.NAMES))))
 
     def columns(self) -> np.ndarray:
-        """(N, 4) int64: the NAMES columns."""
-        return np.column_stack([self.cycles, self.clipped_cycles, self.unconverged_cycles,
-                                self.last_iterations])
+        """(N, 5) int64: the NAMES columns."""
+        return np.column_stack([getattr(self, name) for name in self.NAMES])
 
     def summary(self, i: int) -> dict[str, int]:
-        return {"cycles": int(self.cycles[i]), "clipped_cycles": int(self.clipped_cycles[i]),
-                "unconverged_cycles": int(self.unconverged_cycles[i]),
-                "last_iterations": int(self.last_iterations[i])}
+        return {name: int(getattr(self, name)[i]) for name in self.NAMES}
 
 
 @dataclass(frozen=True)
@@ -137,11 +145,24 @@ def within_tolerances(misses: np.ndarray, tolerances: Tolerances) -> np.ndarray:
         return np.all(np.abs(misses) <= scale, axis=1)
 
 
-def classify(status: np.ndarray, misses: np.ndarray, tolerances: Tolerances) -> np.ndarray:
+def plane_within(plane_misses: np.ndarray | None, tolerances: Tolerances) -> np.ndarray | bool:
+    """(N,) bool: the misses of a target plane (N, 2: inclination, node, deg) within
+    ``tolerances``; True where the target has no plane (None)."""
+    if plane_misses is None:
+        return True
+    scale = np.array([tolerances.inclination_deg, tolerances.node_deg])
+    with np.errstate(invalid="ignore"):
+        return np.all(np.abs(plane_misses) <= scale, axis=1)
+
+
+def classify(status: np.ndarray, misses: np.ndarray, tolerances: Tolerances,
+             plane_misses: np.ndarray | None = None) -> np.ndarray:
     """The kernel's statuses with 'off_target' for a flight that ended 'ok' but missed the
-    target by more than the mission's ``tolerances`` (``within_tolerances``)."""
-    return np.where((status == flight.Status.OK) & ~within_tolerances(misses, tolerances),
-                    int(flight.Status.OFF_TARGET), status)
+    target by more than the mission's ``tolerances`` (``within_tolerances``; and the target
+    plane's, ``plane_within``, where it has one)."""
+    within = within_tolerances(misses, tolerances) & plane_within(plane_misses, tolerances)
+    return np.where((status == flight.Status.OK) & ~within, int(flight.Status.OFF_TARGET),
+                    status)
 
 
 COMPLETED = (flight.Status.OK, flight.Status.OFF_TARGET, flight.Status.UNCONVERGED)
@@ -188,6 +209,13 @@ class SimulationResult:
     tolerances: Tolerances = field(default_factory=Tolerances)
     guidance: GuidanceDiagnostics | None = None  # a guided law's cycles, per trajectory
     loads: LoadDiagnostics | None = None  # the largest loads and attitude rates
+    semi_major_axis_km: np.ndarray | None = None
+    node_deg: np.ndarray | None = None  # right ascension; None without the launch's
+    argument_of_perigee_deg: np.ndarray | None = None
+    true_anomaly_deg: np.ndarray | None = None
+    aim: np.ndarray | None = None  # (N, 3) a free-injection orbit's state where each flight
+    # injected: altitude m, inertial speed m/s, flight-path angle deg (the misses' reference)
+    plane_misses: np.ndarray | None = None  # (N, 2) inclination and node misses, deg
 
     @property
     def size(self) -> int:
@@ -243,6 +271,11 @@ class SimulationResult:
         """(N, 3) misses of the target (default the one flown for): altitude m, speed m/s,
         flight-path angle deg, speed and angle in the target's velocity frame."""
         target = self._target(target)
+        if self.aim is not None and target == self.target:
+            # an orbit with a free injection point: its state where the flight injected
+            return np.column_stack([self.altitude_m - self.aim[:, 0],
+                                    self.inertial_speed_mps - self.aim[:, 1],
+                                    self.inertial_flight_path_angle_deg - self.aim[:, 2]])
         frame = target.velocity_frame
         return np.column_stack([self.altitude_m - target.altitude_m,
                                 self.speed_in(frame) - target.speed_mps,
@@ -253,7 +286,8 @@ class SimulationResult:
         """(N,) bool: flew to its end of flight (``completed``) within ``tolerances`` of every
         target (target frame); both default to the result's own."""
         tolerances = self.tolerances if tolerances is None else tolerances
-        return self.completed & within_tolerances(self.target_misses(target), tolerances)
+        return (self.completed & within_tolerances(self.target_misses(target), tolerances)
+                & plane_within(self.plane_misses, tolerances))
 
     def summary(self, i: int = 0) -> dict[str, Any]:
         """Trajectory i as the JSON object of ``ascent simulate --json``: law, design,
@@ -270,7 +304,9 @@ class SimulationResult:
         orbit = {
             key: json_float(getattr(self, key)[i])
             for key in ("perigee_altitude_km", "apogee_altitude_km", "eccentricity",
-                        "inclination_deg")
+                        "inclination_deg", "semi_major_axis_km", "node_deg",
+                        "argument_of_perigee_deg", "true_anomaly_deg")
+            if getattr(self, key) is not None
         }
         summary: dict[str, Any] = {
             "law": self.law.name,
@@ -287,6 +323,13 @@ class SimulationResult:
             summary["misses"] = {
                 key: json_float(value) for key, value in zip(
                     ("altitude_m", "speed_mps", "flight_path_angle_deg"), misses, strict=True)}
+            if self.aim is not None:
+                summary["target"]["injection"] = (
+                    "free: the misses are from the target orbit's state at the flight's "
+                    "injection point")
+            if self.plane_misses is not None:
+                summary["misses"]["inclination_deg"] = json_float(self.plane_misses[i, 0])
+                summary["misses"]["node_deg"] = json_float(self.plane_misses[i, 1])
             summary["tolerances"] = self.tolerances.model_dump()
         if self.guidance is not None:
             summary["guidance"] = self.guidance.summary(i)
@@ -372,7 +415,10 @@ def terminal_result(
     with np.errstate(invalid="ignore"):
         gamma_in = np.degrees(np.arcsin(np.clip(radial / speed_in, -1.0, 1.0)))
     mu = earth.surface_gravity_mps2 * earth.radius_m**2
-    orbit = orbit_elements(r, v_in, mu, earth.radius_m)
+    r_eci, v_eci = to_inertial(r, v_in, config.sidereal_offset_rad
+                               + earth.rotation_rate_radps * np.asarray(final_time))
+    orbit = orbit_elements(r_eci, v_eci, mu, earth.radius_m)
+    aim, plane_misses = _orbit_target_misses(config, r_eci, orbit, mu)
     result = SimulationResult(
         designs=designs,
         status_code=np.asarray(status),
@@ -397,6 +443,36 @@ def terminal_result(
         tolerances=tolerances if tolerances is not None else config.mission.tolerances,
         guidance=guidance,
         loads=loads,
+        semi_major_axis_km=orbit["semi_major_axis_km"],
+        node_deg=(orbit["node_deg"] if config.mission.launch_right_ascension_deg is not None
+                  else None),
+        argument_of_perigee_deg=orbit["argument_of_perigee_deg"],
+        true_anomaly_deg=orbit["true_anomaly_deg"],
+        aim=aim,
+        plane_misses=plane_misses,
     )
     return replace(result, status_code=classify(result.status_code, result.target_misses(),
-                                                config.mission.tolerances))
+                                                config.mission.tolerances, plane_misses))
+
+
+def _orbit_target_misses(config: Config, r_eci: np.ndarray, orbit: dict[str, np.ndarray],
+                         mu: float) -> tuple[np.ndarray | None, np.ndarray | None]:
+    """For an orbit target with a plane: the plane's misses (N, 2: inclination, node, deg),
+    and, where the injection point is free, the target orbit's state at each flight's
+    argument of latitude (N, 3: altitude m, speed m/s, flight-path angle deg)."""
+    target = config.mission.target.orbit
+    normal = None if target is None else target.plane_normal()
+    if target is None or normal is None:
+        return None, None
+    assert target.inclination_deg is not None and target.node_deg is not None
+    plane = np.column_stack([orbit["inclination_deg"] - target.inclination_deg,
+                             (orbit["node_deg"] - target.node_deg + 180.0) % 360.0 - 180.0])
+    if not target.free_injection:
+        return None, plane
+    assert target.argument_of_perigee_deg is not None
+    r_p, r_a = target.radii_m(config.earth.radius_m)
+    e = (r_a - r_p) / (r_a + r_p)
+    anomaly = (argument_of_latitude_rad(r_eci, normal)
+               - np.radians(target.argument_of_perigee_deg))
+    radius, speed, gamma = orbit_state_at(anomaly, 0.5 * (r_p + r_a) * (1.0 - e * e), e, mu)
+    return np.column_stack([radius - config.earth.radius_m, speed, np.degrees(gamma)]), plane

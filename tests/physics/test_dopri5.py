@@ -181,7 +181,7 @@ def test_right_hand_side_agrees_with_eq1_as_printed(config, law):
     plan = compile_plan(cfg, [x])
     rng = np.random.default_rng(3)
     params = plan.trajectories.params[0]
-    gstate = np.zeros(9)
+    gstate = np.zeros(peg.GS_SIZE)
     seg = plan.segments
     for _ in range(400):
         state = (rng.uniform(-1.5, -1.2), rng.uniform(0.4, 0.6), rng.uniform(0.0, 3e5),

@@ -185,8 +185,9 @@ def _print_montecarlo(summary: dict[str, Any]) -> None:
     success = summary["success"]
     tol = success["tolerances"]
     low, high = success["ci95"]
+    plane = (f", plane {tol['inclination_deg']:g} deg" if success.get("plane") else "")
     console.print(f"reached the target (ok, within {tol['altitude_m']:g} m, "
-                  f"{tol['speed_mps']:g} m/s, {tol['flight_path_angle_deg']:g} deg): "
+                  f"{tol['speed_mps']:g} m/s, {tol['flight_path_angle_deg']:g} deg{plane}): "
                   f"{success['count']} of {summary['samples']} = {success['fraction']:.1%} "
                   f"(95% interval {low:.1%} - {high:.1%})")
     reached = summary["reached"]
@@ -211,7 +212,10 @@ def _print_montecarlo(summary: dict[str, Any]) -> None:
                       f"{guidance['flights_with_clipped_cycles']} flights with clipped cycles "
                       f"(at most {guidance['clipped_cycles_max']}), "
                       f"{guidance['flights_with_unconverged_cycles']} with unconverged "
-                      f"time-to-go (at most {guidance['unconverged_cycles_max']})")
+                      f"time-to-go (at most {guidance['unconverged_cycles_max']})"
+                      + (f", {guidance['flights_with_held_cycles']} with cycles held across "
+                         f"an off-nominal staging (at most {guidance['held_cycles_max']})"
+                         if guidance.get("flights_with_held_cycles") else ""))
     loads = summary.get("loads")
     if loads is not None and loads["max_dynamic_pressure_pa"] is not None:
         q, qa = loads["max_dynamic_pressure_pa"], loads["max_q_alpha_kpa_deg"]

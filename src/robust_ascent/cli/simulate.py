@@ -135,6 +135,16 @@ def _print_summary(summary: dict, cfg) -> None:
 
     row("time (s)", final["time_s"], ".2f")
     altitude = final["altitude_m"]
+    misses = summary.get("misses", {})
+    if "injection" in summary.get("target", {}):
+        # a free injection point: the target is the orbit's state where the flight injected
+        def aim(value: float | None, miss: float | None) -> float | None:
+            return None if value is None or miss is None else value - miss
+        target = type(target)(
+            altitude_m=aim(altitude, misses["altitude_m"]) or target.altitude_m,
+            speed_mps=aim(final["inertial_speed_mps"], misses["speed_mps"]) or target.speed_mps,
+            flight_path_angle_deg=aim(final["inertial_flight_path_angle_deg"],
+                                      misses["flight_path_angle_deg"]) or 0.0)
     row("altitude (km)", None if altitude is None else altitude / 1e3, ".3f",
         target.altitude_m / 1e3)
     row("speed, Earth-relative (m/s)", final["speed_mps"], ".2f",
@@ -150,10 +160,25 @@ def _print_summary(summary: dict, cfg) -> None:
     row("latitude (deg)", final["latitude_deg"], ".4f")
     row("mass (kg)", final["mass_kg"], ",.1f")
     row("propellant left (kg)", final["propellant_left_kg"], ",.1f")
-    row("perigee altitude (km)", orbit["perigee_altitude_km"], ".2f")
-    row("apogee altitude (km)", orbit["apogee_altitude_km"], ".2f")
-    row("eccentricity", orbit["eccentricity"], ".5f")
-    row("inclination (deg)", orbit["inclination_deg"], ".3f")
+    goal = cfg.mission.target.orbit
+    radii = None if goal is None else goal.radii_m(cfg.earth.radius_m)
+    row("perigee altitude (km)", orbit["perigee_altitude_km"], ".2f",
+        None if radii is None else (radii[0] - cfg.earth.radius_m) / 1e3)
+    row("apogee altitude (km)", orbit["apogee_altitude_km"], ".2f",
+        None if radii is None else (radii[1] - cfg.earth.radius_m) / 1e3)
+    row("eccentricity", orbit["eccentricity"], ".5f",
+        None if radii is None else (radii[1] - radii[0]) / (radii[1] + radii[0]))
+    row("inclination (deg)", orbit["inclination_deg"], ".4f",
+        None if goal is None else goal.inclination_deg)
+    if goal is not None and goal.semi_major_axis_m is not None:
+        row("semi-major axis (km)", orbit.get("semi_major_axis_km"), ".2f",
+            goal.semi_major_axis_m / 1e3)
+    if "node_deg" in orbit:
+        row("node (deg)", orbit["node_deg"], ".4f", None if goal is None else goal.node_deg)
+    if goal is not None and goal.argument_of_perigee_deg is not None:
+        row("argument of perigee (deg)", orbit.get("argument_of_perigee_deg"), ".3f",
+            goal.argument_of_perigee_deg)
+        row("true anomaly (deg)", orbit.get("true_anomaly_deg"), ".3f")
     console = Console(highlight=False)
     console.print(table)
     if "guidance" in summary:
@@ -169,6 +194,9 @@ def guidance_line(diagnostics: dict) -> str:
             f"{diagnostics['unconverged_cycles']} with time-to-go unconverged")
     if diagnostics["unconverged_cycles"]:
         text += " (the last converged solution flew on, where there was one)"
+    if diagnostics.get("held_cycles"):
+        text += (f", {diagnostics['held_cycles']} held across a staging off its nominal "
+                 "time")
     return text
 
 
@@ -190,8 +218,10 @@ def verdict_line(summary: dict) -> str:
     if "reached" not in summary:
         return ""
     tol = summary["tolerances"]
+    plane = (f", plane {tol['inclination_deg']:g} deg" if "inclination_deg" in summary["misses"]
+             else "")
     within = (f"within {tol['altitude_m']:g} m, {tol['speed_mps']:g} m/s, "
-              f"{tol['flight_path_angle_deg']:g} deg")
+              f"{tol['flight_path_angle_deg']:g} deg{plane}")
     if summary["reached"]:
         return f"target reached ({within})"
     if summary["status"] not in COMPLETED_NAMES:
@@ -201,7 +231,11 @@ def verdict_line(summary: dict) -> str:
     for key, name, unit, scale, fmt in (
             ("altitude_m", "altitude", "km", 1e-3, "+.3f"),
             ("speed_mps", "speed", "m/s", 1.0, "+.2f"),
-            ("flight_path_angle_deg", "flight-path angle", "deg", 1.0, "+.3f")):
+            ("flight_path_angle_deg", "flight-path angle", "deg", 1.0, "+.3f"),
+            ("inclination_deg", "inclination", "deg", 1.0, "+.4f"),
+            ("node_deg", "node", "deg", 1.0, "+.4f")):
+        if key not in misses:
+            continue
         miss = misses[key]
         if miss is None or abs(miss) > tol[key]:
             words.append(f"{name} {'?' if miss is None else number_text(miss * scale, fmt)} {unit}")

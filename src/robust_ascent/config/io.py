@@ -18,7 +18,8 @@ from robust_ascent.errors import ConfigError
 from robust_ascent.guidance import law_named
 
 DEFAULT_CONFIG_RESOURCE = "default.toml"
-PACKAGED_VEHICLES = {"paper-slv": "default.toml", "delta-iii": "delta-iii.toml"}
+PACKAGED_VEHICLES = {"paper-slv": "default.toml", "delta-iii": "delta-iii.toml",
+                     "delta-iii-gto": "delta-iii-gto.toml"}
 """Packaged configurations by vehicle name (``--vehicle NAME``); paper-slv is the default."""
 
 

@@ -189,22 +189,77 @@ class Vehicle(_Strict):
 
 
 class OrbitTarget(_Strict):
-    """An injection orbit instead of a state: the flight aims at its perigee (gamma = 0)."""
+    """An injection orbit instead of a state: its size and shape by perigee and apogee
+    altitude, or by semi-major axis and eccentricity; optionally its plane (inclination, and
+    the node that fixes it in inertial space) and its argument of perigee.
 
-    perigee_altitude_m: float = Field(gt=0, le=1e9)
-    apogee_altitude_m: float = Field(gt=0, le=1e9)
+    Without an argument of perigee the flight aims at the perigee (gamma = 0, the state of
+    ``Config.target``). With one (and a node) the injection point is free: guidance aims at the
+    orbit where the burn ends and cuts the engines at the orbit's energy (docs/model.md,
+    "Orbit targets")."""
+
+    perigee_altitude_m: float | None = Field(None, gt=0, le=1e9)
+    apogee_altitude_m: float | None = Field(None, gt=0, le=1e9)
+    semi_major_axis_m: float | None = Field(
+        None, gt=0, le=1e10, description="m, with eccentricity (instead of perigee and "
+        "apogee altitude)")
+    eccentricity: float | None = Field(None, ge=0, lt=1, description="0 <= e < 1")
     inclination_deg: float | None = Field(
         None, ge=0, le=180,
         description="if given, the launch azimuth is computed from it (leave "
         "mission.launch_azimuth_deg out)")
+    node_deg: float | None = Field(
+        None, ge=0, lt=360, description="right ascension of the ascending node, deg: "
+        "closed-loop guidance then steers into this plane (needs inclination_deg and "
+        "mission.launch_right_ascension_deg)")
+    argument_of_perigee_deg: float | None = Field(
+        None, ge=0, lt=360, description="deg from the ascending node: the injection point "
+        "is then free, and the engines cut at the orbit's energy (needs node_deg)")
 
     @model_validator(mode="after")
     def _ordered(self) -> OrbitTarget:
-        if self.apogee_altitude_m < self.perigee_altitude_m:
+        by_altitude = (self.perigee_altitude_m, self.apogee_altitude_m)
+        by_shape = (self.semi_major_axis_m, self.eccentricity)
+        altitude_given = [v is not None for v in by_altitude]
+        shape_given = [v is not None for v in by_shape]
+        if not ((all(altitude_given) and not any(shape_given))
+                or (all(shape_given) and not any(altitude_given))):
+            raise ValueError("give perigee_altitude_m and apogee_altitude_m, or "
+                             "semi_major_axis_m and eccentricity (one pair, both of it)")
+        if (self.apogee_altitude_m is not None and self.perigee_altitude_m is not None
+                and self.apogee_altitude_m < self.perigee_altitude_m):
             raise ValueError(
                 f"apogee_altitude_m ({self.apogee_altitude_m:g}) is below perigee_altitude_m "
                 f"({self.perigee_altitude_m:g}): did you swap them?")
+        if self.node_deg is not None and self.inclination_deg is None:
+            raise ValueError("node_deg needs inclination_deg (the plane is both)")
+        if self.argument_of_perigee_deg is not None and self.node_deg is None:
+            raise ValueError("argument_of_perigee_deg needs node_deg: it is measured from the "
+                             "ascending node of a plane that guidance steers into")
         return self
+
+    def radii_m(self, earth_radius_m: float) -> tuple[float, float]:
+        """(perigee, apogee) radius, m."""
+        if self.semi_major_axis_m is not None and self.eccentricity is not None:
+            return (self.semi_major_axis_m * (1.0 - self.eccentricity),
+                    self.semi_major_axis_m * (1.0 + self.eccentricity))
+        assert self.perigee_altitude_m is not None and self.apogee_altitude_m is not None
+        return (earth_radius_m + self.perigee_altitude_m,
+                earth_radius_m + self.apogee_altitude_m)
+
+    @property
+    def free_injection(self) -> bool:
+        """Whether the injection point is free (an argument of perigee is given)."""
+        return self.argument_of_perigee_deg is not None
+
+    def plane_normal(self) -> tuple[float, float, float] | None:
+        """The plane's unit normal (the orbit's angular momentum direction) in the inertial
+        frame of the node, or None without a node: (sin i sin node, -sin i cos node, cos i)."""
+        if self.node_deg is None or self.inclination_deg is None:
+            return None
+        i = math.radians(self.inclination_deg)
+        node = math.radians(self.node_deg)
+        return (math.sin(i) * math.sin(node), -math.sin(i) * math.cos(node), math.cos(i))
 
 
 class Target(_Strict):
@@ -240,6 +295,10 @@ class Tolerances(_Strict):
     altitude_m: float = Field(1000.0, ge=1e-3, le=1e9, description="m, 1 mm to 1e9 m")
     speed_mps: float = Field(10.0, ge=1e-4, le=1e5, description="m/s, 1e-4 to 1e5")
     flight_path_angle_deg: float = Field(0.1, ge=1e-6, le=180, description="deg, 1e-6 to 180")
+    inclination_deg: float = Field(
+        0.01, ge=1e-6, le=180, description="deg, a target plane's (orbit node_deg given)")
+    node_deg: float = Field(
+        0.01, ge=1e-6, le=180, description="deg, a target plane's (orbit node_deg given)")
 
 
 class Design(_Strict):
@@ -260,6 +319,9 @@ class Mission(_Strict):
     launch_azimuth_deg: float = Field(
         90.0, ge=0, lt=360, description="clockwise from north; 90 = due east"
     )
+    launch_right_ascension_deg: float | None = Field(
+        None, ge=0, lt=360, description="right ascension of the launch site at lift-off "
+        "(its local sidereal angle), deg: places target.orbit.node_deg")
     vertical_rise_s: float = Field(10.0, gt=0, le=600, description="t0 of eq. (2)")
     flight_end: FlightEndName = Field("tf", description=flight_end_help())
     target: Target = Target()
@@ -284,6 +346,10 @@ class Mission(_Strict):
                 raise ValueError(
                     "target.orbit.inclination_deg sets the launch azimuth: remove "
                     "launch_azimuth_deg, or the inclination")
+        if orbit is not None and orbit.node_deg is not None \
+                and self.launch_right_ascension_deg is None:
+            raise ValueError("target.orbit.node_deg needs launch_right_ascension_deg (the "
+                             "launch site's right ascension at lift-off) to place the node")
         return self
 
 
@@ -367,6 +433,11 @@ class Guidance(_Strict):
     cutoff_agreement_s: float = Field(
         1.0, gt=0, le=600, description="a cut-off is guidance's own ('ok') only within this "
         "of the cut-off its last solution predicted; else 'unconverged' (closed-loop)")
+    radial_model: Literal["compensated", "integrated"] = Field(
+        "compensated", description="'compensated': sin(theta) = A + B t + (g - v^2 / r) / a "
+        "(PEG's form); 'integrated': sin(theta) = A + B t, gravity integrated along the "
+        "predicted path (UPFG's form: continuous across staging; for upper stages of low "
+        "thrust-to-weight) (closed-loop)")
 
     @model_validator(mode="after")
     def _settings_of_the_law(self) -> Guidance:
@@ -466,11 +537,19 @@ class Config(_Strict):
         orbit = target.orbit
         if orbit is None:
             return target
-        r_p = self.earth.radius_m + orbit.perigee_altitude_m
-        r_a = self.earth.radius_m + orbit.apogee_altitude_m
+        r_p, r_a = orbit.radii_m(self.earth.radius_m)
         speed = math.sqrt(self.mu_m3ps2 * (2.0 / r_p - 2.0 / (r_p + r_a)))
-        return Target(altitude_m=orbit.perigee_altitude_m, speed_mps=speed,
+        return Target(altitude_m=r_p - self.earth.radius_m, speed_mps=speed,
                       flight_path_angle_deg=0.0, velocity_frame="inertial")
+
+    @property
+    def sidereal_offset_rad(self) -> float:
+        """Inertial longitude of a point less its longitude at lift-off: the launch site's
+        right ascension less its longitude (0 when no right ascension is given)."""
+        ra = self.mission.launch_right_ascension_deg
+        if ra is None:
+            return 0.0
+        return math.radians(ra - self.mission.launch_longitude_deg)
 
     @property
     def launch_azimuth_deg(self) -> float:
@@ -489,6 +568,19 @@ class Config(_Strict):
         v_site = self.earth.rotation_rate_radps * self.earth.radius_m * math.cos(lat)
         beta_rel = math.atan2(v_orbit * math.sin(beta) - v_site, v_orbit * math.cos(beta))
         return math.degrees(beta_rel) % 360.0
+
+    @model_validator(mode="after")
+    def _perigee_above_the_surface(self) -> Config:
+        """First of the checks: the others read the perigee state (``target``)."""
+        orbit = self.mission.target.orbit
+        if orbit is not None and orbit.semi_major_axis_m is not None:
+            r_p, _ = orbit.radii_m(self.earth.radius_m)
+            if r_p <= self.earth.radius_m:
+                raise ValueError(
+                    f"mission.target.orbit: semi_major_axis_m (1 - eccentricity) = {r_p:.0f} m "
+                    f"puts the perigee below the surface (earth.radius_m = "
+                    f"{self.earth.radius_m:.0f} m)")
+        return self
 
     @model_validator(mode="after")
     def _basic_design_flies(self) -> Config:

@@ -62,7 +62,8 @@ class Evaluation:
     sigma_std: np.ndarray  # (P,) spread of robust.sigma_of over the samples that ended ok
     mass_mean_kg: np.ndarray  # (P,) over the samples that ended ok or depleted
     mass_std_kg: np.ndarray
-    nominal_loads: np.ndarray | None = None  # (P, 2): largest q kPa, q |alpha| kPa deg
+    nominal_loads: np.ndarray | None = None  # (P, 3): largest q kPa, q |alpha| kPa deg,
+    # pitch rate deg/s
     reliability: bool = False  # the law has an armed cut-off: the pareto front uses P(success)
     samples: int = 0  # uncertainty samples per design
 
@@ -255,7 +256,8 @@ class DesignEvaluator:
             mass_std_kg=np.where(np.isfinite(mass_std), mass_std, 0.0),
             nominal_loads=(None if result.loads is None else np.column_stack([
                 result.loads.max_dynamic_pressure_pa[::width] / 1000.0,
-                result.loads.max_q_alpha_kpa_deg[::width]])),
+                result.loads.max_q_alpha_kpa_deg[::width],
+                result.loads.max_attitude_rate_dps[::width]])),
             reliability=self.reliability,
             samples=n,
         )

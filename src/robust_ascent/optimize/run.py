@@ -244,7 +244,8 @@ def design_record(evaluation: Evaluation, i: int, study: Study, mode: str,
     }
     if evaluation.nominal_loads is not None:
         record["loads"] = {"max_dynamic_pressure_kpa": float(evaluation.nominal_loads[i, 0]),
-                           "max_q_alpha_kpa_deg": float(evaluation.nominal_loads[i, 1])}
+                           "max_q_alpha_kpa_deg": float(evaluation.nominal_loads[i, 1]),
+                           "max_attitude_rate_dps": float(evaluation.nominal_loads[i, 2])}
     if mode != "deterministic":
         std = float(evaluation.altitude_std_m[i])
         record["altitude_std_m"] = std if np.isfinite(std) else None

@@ -64,10 +64,14 @@ class Constraints(_Strict):
     max_q_alpha_kpa_deg: float | None = Field(
         None, gt=0, le=1e6, description="load constraint: the nominal flight's largest "
         "q |alpha| at most this, kPa deg")
+    max_attitude_rate_dps: float | None = Field(
+        None, gt=0, le=1e3, description="attitude constraint: the nominal flight's largest "
+        "pitch rate at most this, deg/s (its open-loop arc's, and guidance's)")
 
     def load_limits(self) -> tuple[tuple[int, float], ...]:
         """(column of Evaluation.nominal_loads, limit) of each load constraint set."""
-        limits = (self.max_dynamic_pressure_kpa, self.max_q_alpha_kpa_deg)
+        limits = (self.max_dynamic_pressure_kpa, self.max_q_alpha_kpa_deg,
+                  self.max_attitude_rate_dps)
         return tuple((j, limit) for j, limit in enumerate(limits) if limit is not None)
 
 

@@ -24,7 +24,7 @@ from collections import namedtuple
 from robust_ascent.physics.aerodynamics import aero_coefficients_indexed, drag_lift_n
 from robust_ascent.physics.atmosphere import atmosphere
 from robust_ascent.physics.gravity import gravity_mps2
-from robust_ascent.physics.guidance import law_pitch_rad
+from robust_ascent.physics.guidance import PARAMETER_SIZE, law_pitch_rad, steering_rad, yaws
 from robust_ascent.physics.jit import inline_kernel, kernel
 from robust_ascent.physics.propulsion import thrust_n
 from robust_ascent.physics.state import (
@@ -37,6 +37,7 @@ from robust_ascent.physics.state import (
     FLIGHT_PATH_ANGLE,
     HEADING,
     LATITUDE,
+    LONGITUDE,
     MASS,
     SPEED,
 )
@@ -84,11 +85,85 @@ def flown_alpha_rad(commanded_rad, q_pa, rhs):
 
 
 @inline_kernel
+def _yawing(rhs, law_state):
+    """Whether this evaluation flies a thrust with yaw (the in-plane laws never do: their
+    arithmetic is that of eq. (1) as before)."""
+    return not rhs.vertical and yaws(rhs.law, law_state[PARAMETER_SIZE:])
+
+
+@inline_kernel
+def axis_in_velocity_frame(theta_rad, chi_rad, gamma_rad, psi_rad):
+    """The thrust axis of pitch theta and azimuth chi (from east towards north) in the
+    velocity frame of (gamma, psi): components along the velocity, along the normal in its
+    vertical plane (up side) and along the horizontal normal towards increasing psi. In the
+    vertical plane (chi = psi) they are (cos alpha, sin alpha, 0), alpha = theta - gamma."""
+    ct = math.cos(theta_rad)
+    st = math.sin(theta_rad)
+    d = chi_rad - psi_rad
+    cd = math.cos(d)
+    sg = math.sin(gamma_rad)
+    cg = math.cos(gamma_rad)
+    return ct * cg * cd + st * sg, -ct * sg * cd + st * cg, ct * math.sin(d)
+
+
+@kernel
+def attitude_out_of_plane(t_s, s, rhs, law_state, tables):
+    """``attitude`` of a law whose thrust has a yaw (physics.guidance.yaws), and the axis in
+    the velocity frame: (pitch flown, total angle of attack acos(u_v) >= 0, q, pressure,
+    density, sound, u_v, u_n, u_l). An attitude limit turns the axis towards the velocity in
+    the plane of the two (``flown_alpha_rad``). Compiled once and called, not inlined: only
+    the 3-D law takes this branch, and the in-plane laws' kernels stay their size."""
+    v = s[SPEED]
+    gamma = s[FLIGHT_PATH_ANGLE]
+    env = tables.env
+    _, pressure, density, sound = atmosphere(s[ALTITUDE], tables.atm,
+                                             env[ENV_ATMOSPHERE_SPACING_M])
+    q = 0.5 * density * v * v
+    theta, chi = steering_rad(law_state, t_s, s[LONGITUDE], s[LATITUDE],
+                              env[ENV_ROTATION_RATE_RADPS])
+    u_v, u_n, u_l = axis_in_velocity_frame(theta, chi, gamma, s[HEADING])
+    alpha = math.acos(min(1.0, max(-1.0, u_v)))
+    flown = flown_alpha_rad(alpha, q, rhs)
+    if flown != alpha and alpha == alpha:  # clipped (not NaN)
+        scale = math.sin(flown) / math.sqrt(u_n * u_n + u_l * u_l)
+        u_v = math.cos(flown)
+        u_n *= scale
+        u_l *= scale
+        alpha = flown
+        theta = math.asin(min(1.0, max(-1.0, u_v * math.sin(gamma) + u_n * math.cos(gamma))))
+    return theta, alpha, q, pressure, density, sound, u_v, u_n, u_l
+
+
+@kernel
+def forces_out_of_plane(s, rhs, law_state, tables, t_s):
+    """(along the velocity, along its vertical normal, lateral) thrust + aerodynamic force,
+    N, and the pitch flown, for a law whose thrust has a yaw: thrust along the axis, drag
+    against the velocity, lift C_L(M, alpha) along the axis's part normal to the velocity
+    (the plane of the total angle of attack; bank angle mu = 0 in that plane)."""
+    theta, alpha, _, pressure, density, sound, u_v, u_n, u_l = attitude_out_of_plane(
+        t_s, s, rhs, law_state, tables)
+    v = s[SPEED]
+    cd, cl = aero_coefficients_indexed(v / sound, alpha, tables.mach_grid, tables.mach_index,
+                                       tables.alpha_grid_deg, tables.alpha_index, tables.aero,
+                                       tables.mach_cubic)
+    thrust, drag, lift = forces_n(v, pressure, density, cd, cl,
+                                  tables.env[ENV_REFERENCE_AREA_M2], rhs)
+    side = math.sqrt(u_n * u_n + u_l * u_l)
+    lift_n = lift * u_n / side if side > 0.0 else 0.0
+    lift_l = lift * u_l / side if side > 0.0 else 0.0
+    return (thrust * u_v - drag, thrust * u_n + lift_n, thrust * u_l + lift_l, theta)
+
+
+@inline_kernel
 def attitude(t_s, s, rhs, law_state, tables):
     """(pitch theta flown, angle of attack alpha = theta - gamma, dynamic pressure q Pa, and
     the atmosphere's pressure, density and speed of sound) at time t and state s: the law's
     command (eq. 2 or the law's) within the attitude limits; alpha is 0 in the vertical
-    rise."""
+    rise. A law with yaw reports its total angle of attack (``attitude_out_of_plane``)."""
+    if _yawing(rhs, law_state):
+        theta, alpha, q, pressure, density, sound, _, _, _ = attitude_out_of_plane(
+            t_s, s, rhs, law_state, tables)
+        return theta, alpha, q, pressure, density, sound
     v = s[SPEED]
     gamma = s[FLIGHT_PATH_ANGLE]
     _, pressure, density, sound = atmosphere(s[ALTITUDE], tables.atm,
@@ -105,6 +180,71 @@ def attitude(t_s, s, rhs, law_state, tables):
 
 
 @kernel
+def sampled_attitude(t_s, s, rhs, law_state, tables):
+    """What the flight records of its attitude at a sample (a step's end, a history row):
+    (pitch flown, angle of attack, q, yaw), the angle of attack the total one and the yaw
+    the thrust's azimuth less the velocity's heading for a law with yaw (0 otherwise).
+    Compiled once and called: the flight loop samples at five places, and inlined there the
+    attitude's every branch would be compiled five times over."""
+    if _yawing(rhs, law_state):
+        theta, alpha, q, _, _, _, u_v, u_n, u_l = attitude_out_of_plane(t_s, s, rhs,
+                                                                        law_state, tables)
+        gamma = s[FLIGHT_PATH_ANGLE]
+        return theta, alpha, q, math.atan2(u_l, u_v * math.cos(gamma)
+                                           - u_n * math.sin(gamma))
+    theta, alpha, q, _, _, _ = attitude(t_s, s, rhs, law_state, tables)
+    return theta, alpha, q, 0.0
+
+
+@kernel
+def derivatives_out_of_plane(t_s, s, rhs, law_state, tables):
+    """``derivatives`` for a thrust with yaw: eq. (1) with the lateral force F_l in the
+    heading equation, d(psi)/dt += F_l / (m V cos(gamma)) (Vinh, Busemann and Culp,
+    Hypersonic and Planetary Entry Flight Mechanics, 1980, ch. 2: the bank angle's
+    sin(mu) term, here the thrust's and lift's own lateral parts)."""
+    lat = s[LATITUDE]
+    h = s[ALTITUDE]
+    v = s[SPEED]
+    gamma = s[FLIGHT_PATH_ANGLE]
+    psi = s[HEADING]
+    env = tables.env
+    earth_radius = env[ENV_EARTH_RADIUS_M]
+    omega = env[ENV_ROTATION_RATE_RADPS]
+    r = earth_radius + h
+    inv_r = 1.0 / r
+    inv_m = 1.0 / s[MASS]
+    along, normal, lateral, theta = forces_out_of_plane(s, rhs, law_state, tables, t_s)
+    g = gravity_mps2(r, env[ENV_SURFACE_GRAVITY_MPS2], earth_radius)
+    sin_g = math.sin(gamma)
+    cos_g = math.cos(gamma)
+    sin_t = math.sin(lat)
+    cos_t = math.cos(lat)
+    sin_p = math.sin(psi)
+    cos_p = math.cos(psi)
+    rw2 = r * omega * omega
+    dv = (along * inv_m - g * sin_g
+          + rw2 * cos_t * (cos_t * sin_g - sin_t * cos_g * sin_p))
+    dh = v * sin_g
+    dm = -rhs.mass_flow_kgps
+    inv_v = 1.0 / v
+    inv_cos_t = 1.0 / cos_t
+    horizontal = v * cos_g * inv_r
+    dgamma = ((normal * inv_m - g * cos_g) * inv_v + horizontal + 2.0 * omega * cos_t * cos_p
+              + rw2 * inv_v * cos_t * (cos_t * cos_g + sin_t * sin_g * sin_p))
+    if rhs.holding:
+        dpsi = 0.0
+    else:
+        inv_cos_g = 1.0 / cos_g
+        dpsi = (lateral * inv_m * inv_v * inv_cos_g
+                - horizontal * sin_t * inv_cos_t * cos_p
+                + 2.0 * omega * (cos_t * sin_g * inv_cos_g * sin_p - sin_t)
+                - rw2 * inv_v * inv_cos_g * cos_t * sin_t * cos_p)
+    dlon = horizontal * cos_p * inv_cos_t
+    dlat = horizontal * sin_p
+    return dlon, dlat, dh, dv, dgamma, dpsi, dm, theta
+
+
+@kernel
 def derivatives(t_s, s, rhs, law_state, tables):
     """Time derivatives of the state s = (lambda, tau, h, V, gamma, psi, m) by eq. (1) at time
     t_s, and the pitch theta(t) (eq. 2 or the law's): an 8-tuple, SI units and radians. ``rhs``
@@ -115,6 +255,8 @@ def derivatives(t_s, s, rhs, law_state, tables):
     v = s[SPEED]
     gamma = s[FLIGHT_PATH_ANGLE]
     psi = s[HEADING]
+    if _yawing(rhs, law_state):
+        return derivatives_out_of_plane(t_s, s, rhs, law_state, tables)
     env = tables.env
     earth_radius = env[ENV_EARTH_RADIUS_M]
     omega = env[ENV_ROTATION_RATE_RADPS]
@@ -167,6 +309,9 @@ def derivatives(t_s, s, rhs, law_state, tables):
 @kernel
 def sensed_acceleration_mps2(t_s, s, rhs, law_state, tables):
     """|T + D + L| / m: what an accelerometer measures (eq. 1's non-gravitational forces)."""
+    if _yawing(rhs, law_state):
+        along, normal, lateral, _ = forces_out_of_plane(s, rhs, law_state, tables, t_s)
+        return math.sqrt(along * along + normal * normal + lateral * lateral) / s[MASS]
     v = s[SPEED]
     env = tables.env
     _, alpha, _, pressure, density, sound = attitude(t_s, s, rhs, law_state, tables)

@@ -41,7 +41,7 @@ from numba import literally, prange
 from robust_ascent.physics import peg
 from robust_ascent.physics.dopri5 import EVALUATIONS_PER_STEP as DOPRI5_EVALUATIONS
 from robust_ascent.physics.dopri5 import dense_state, dopri5_step
-from robust_ascent.physics.eom import Rhs, attitude, derivatives, sensed_acceleration_mps2
+from robust_ascent.physics.eom import Rhs, derivatives, sampled_attitude, sensed_acceleration_mps2
 from robust_ascent.physics.events import Crossing, Event, Step, condition, locate
 from robust_ascent.physics.guidance import (
     PARAMETER_SIZE,
@@ -116,9 +116,11 @@ METHOD_NAMES = ("rk4", "dopri5")
 
 HISTORY_COLUMNS = ("time_s", "longitude_rad", "latitude_rad", "altitude_m", "speed_mps",
                    "flight_path_angle_rad", "heading_rad", "mass_kg", "pitch_rad",
-                   "dynamic_pressure_pa")
+                   "dynamic_pressure_pa", "angle_of_attack_rad", "yaw_rad")
 PITCH_COLUMN = 8
 Q_COLUMN = 9
+ALPHA_COLUMN = 10  # the total angle of attack flown (signed in the plane of the velocity)
+YAW_COLUMN = 11  # the thrust's azimuth less the velocity's heading (0 for in-plane laws)
 HISTORY_WIDTH = len(HISTORY_COLUMNS)
 
 # Columns of Outputs.loads: the largest values over the flight's step ends (and, near the
@@ -204,15 +206,24 @@ def check_state(s, vertical):
 
 
 @inline_kernel
-def _put_row(record, history, i, n, t, s, theta, q):
-    """Row n of trajectory i's history (time, state, pitch flown, dynamic pressure), written
-    when recording and there is room; returns n + 1 (rows are counted either way)."""
+def _put_attitude(history, i, n, sample):
+    """Row n's attitude columns from a ``sampled_attitude`` (pitch, alpha, q, yaw)."""
+    history[i, n, PITCH_COLUMN] = sample[0]
+    history[i, n, Q_COLUMN] = sample[2]
+    history[i, n, ALPHA_COLUMN] = sample[1]
+    history[i, n, YAW_COLUMN] = sample[3]
+
+
+@inline_kernel
+def _put_row(record, history, i, n, t, s, sample):
+    """Row n of trajectory i's history (time, state, and the attitude ``sample``: pitch
+    flown, dynamic pressure, angle of attack, yaw), written when recording and there is
+    room; returns n + 1 (rows are counted either way)."""
     if record and n < history.shape[1]:
         history[i, n, 0] = t
         for j in range(STATE_SIZE):
             history[i, n, j + 1] = s[j]
-        history[i, n, PITCH_COLUMN] = theta
-        history[i, n, Q_COLUMN] = q
+        _put_attitude(history, i, n, sample)
     return n + 1
 
 
@@ -220,8 +231,8 @@ def _put_row(record, history, i, n, t, s, theta, q):
 def _row(record, history, i, n, t, s, rhs, steering, tables):
     """``_put_row`` with the attitude evaluated here (when recording)."""
     if record and n < history.shape[1]:
-        theta, _, q, _, _, _ = attitude(t, s, rhs, steering, tables)
-        return _put_row(record, history, i, n, t, s, theta, q)
+        return _put_row(record, history, i, n, t, s,
+                        sampled_attitude(t, s, rhs, steering, tables))
     return n + 1
 
 
@@ -328,10 +339,10 @@ def fly_one(i, traj, segs, burns, tables, numerics, out, adaptive):
     env = tables.env
     rhs = segment_rhs(i, 0, traj, segs, holding, env)
     loads_on = numerics.track_loads
-    theta0, _, q0, _, _, _ = attitude(t, s, rhs, steering, tables)
-    n_rec = _put_row(record, history, i, n_rec, t, s, theta0, q0)
+    sample = sampled_attitude(t, s, rhs, steering, tables)
+    n_rec = _put_row(record, history, i, n_rec, t, s, sample)
     # the largest loads so far (LOAD_*) and the last samples (``_tracked``)
-    track = (0.0, 0.0, 0.0, 0.0, 0.0, t, theta0, q0, 0.0)
+    track = (0.0, 0.0, 0.0, 0.0, 0.0, t, sample[0], sample[2], 0.0)
     restart = False  # the command changed: the last sample's pitch is re-evaluated
     for k in range(segs.end.shape[1]):
         tb = segs.end[i, k]
@@ -363,11 +374,11 @@ def fly_one(i, traj, segs, burns, tables, numerics, out, adaptive):
             elif cut_kind != Event.NONE and not vert:
                 te = min(te, cut_armed_at)
             if restart and (loads_on or record):
-                theta_now, alpha_now, q_now, _, _, _ = attitude(t, s, rhs, steering, tables)
-                track = _restarted(track, t, theta_now, alpha_now, q_now)
+                now = sampled_attitude(t, s, rhs, steering, tables)
+                track = _restarted(track, t, now[0], now[1], now[2])
                 if record and 0 < n_rec <= history.shape[1]:
-                    # the row at t shows the pitch as flown from t on
-                    history[i, n_rec - 1, PITCH_COLUMN] = theta_now
+                    # the row at t shows the attitude as flown from t on
+                    _put_attitude(history, i, n_rec - 1, now)
                 restart = False
             if adaptive:
                 dt = fit_step(h, te - t)
@@ -430,10 +441,10 @@ def fly_one(i, traj, segs, burns, tables, numerics, out, adaptive):
                 else:
                     cut = True
             t_end = t + dt if before(t + dt, te) or cut else te
-            theta_end = alpha_end = q_end = 0.0
+            end = (0.0, 0.0, 0.0, 0.0)
             if loads_on or record:
-                theta_end, alpha_end, q_end, _, _, _ = attitude(t_end, new, rhs, steering,
-                                                                tables)
+                end = sampled_attitude(t_end, new, rhs, steering, tables)
+            theta_end, alpha_end, q_end = end[0], end[1], end[2]
             if not classical:  # rows inside the step, by its dense output
                 rows = step_count(dt, numerics.step_s)
                 # the loads are sampled the same whether the history is recorded or not
@@ -444,13 +455,11 @@ def fly_one(i, traj, segs, burns, tables, numerics, out, adaptive):
                     fraction = j / rows
                     t_row = t + fraction * dt
                     s_row = dense_state(fraction, s, new, k1, k_end, dt, q)
-                    theta_row, alpha_row, q_row, _, _, _ = attitude(t_row, s_row, rhs, steering,
-                                                                    tables)
+                    row = sampled_attitude(t_row, s_row, rhs, steering, tables)
                     if dense:
-                        track = _tracked(track, t_row, theta_row, alpha_row, q_row)
+                        track = _tracked(track, t_row, row[0], row[1], row[2])
                     if record:  # (unrecorded rows were counted above)
-                        n_rec = _put_row(record, history, i, n_rec, t_row, s_row, theta_row,
-                                         q_row)
+                        n_rec = _put_row(record, history, i, n_rec, t_row, s_row, row)
             if fresh:
                 k1 = k7  # first same as last: the next step's first stage
             s = new
@@ -458,7 +467,7 @@ def fly_one(i, traj, segs, burns, tables, numerics, out, adaptive):
             t = t_end
             if loads_on:
                 track = _tracked(track, t, theta_end, alpha_end, q_end)
-            n_rec = _put_row(record, history, i, n_rec, t, s, theta_end, q_end)
+            n_rec = _put_row(record, history, i, n_rec, t, s, end)
             code = check_state(s, vert)
             if code != Status.OK or cut:
                 break

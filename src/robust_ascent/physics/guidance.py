@@ -16,6 +16,9 @@ Parameter rows (seconds and radians):
   tan(theta) linear in time from tan(theta1) at t1 to tan(theta_f) at tf (continued past tf).
 - CLOSED_LOOP: see ``physics.peg.CL_*``: eq. (2)'s first arc to t1, theta1 held until the
   handover, then the explicit guidance's command sin(theta) = f_r0 + f_rdot (t - t_cycle).
+- CLOSED_LOOP_3D: the same row with a target plane (CL_NORMAL_*, and an orbit to aim at):
+  the first arc flies in the plane of the velocity as CLOSED_LOOP's; after the handover the
+  thrust also has a yaw, towards the target plane (``steering_rad``; physics.eom flies it).
 """
 
 import math
@@ -23,7 +26,7 @@ import math
 import numpy as np
 from numba.np.unsafe.ndarray import to_fixed_tuple
 
-from robust_ascent.physics import peg
+from robust_ascent.physics import peg, state
 from robust_ascent.physics.jit import inline_kernel
 from robust_ascent.physics.peg import GS_COMMAND_SIZE
 
@@ -31,8 +34,9 @@ PAPER_PITCH = 0
 PAPER_FINAL_PITCH = 1
 LINEAR_TANGENT = 2
 CLOSED_LOOP = 3
+CLOSED_LOOP_3D = 4
 
-PARAMETER_SIZE = 12
+PARAMETER_SIZE = peg.CL_SIZE
 """Width of the kernel's parameter rows (a law's row is zero-padded to it)."""
 
 HALF_PI = 0.5 * np.pi
@@ -80,10 +84,27 @@ def linear_tangent_rad(t_s: float, t0_s: float, t1_s: float, tf_s: float, theta1
 
 
 @inline_kernel
+def tabulated_arc_rad(t_s: float, params: np.ndarray) -> float:
+    """A tabulated first arc: vertical to t0, then linear in time through the CL_ARC_NODES
+    nodes' pitch (CL_ARC_PITCH ..., equally spaced in [t0, t1]) to theta1 at t1."""
+    t0 = params[peg.CL_T0]
+    if t_s <= t0:
+        return HALF_PI
+    nodes = int(params[peg.CL_ARC_NODES])
+    f = (t_s - t0) / (params[peg.CL_T1] - t0) * (nodes + 1)
+    k = min(int(f), nodes)
+    lo = HALF_PI if k == 0 else params[peg.CL_ARC_PITCH + k - 1]
+    hi = params[peg.CL_THETA1] if k == nodes else params[peg.CL_ARC_PITCH + k]
+    return lo + (hi - lo) * (f - k)
+
+
+@inline_kernel
 def closed_loop_pitch_rad(t_s: float, params: np.ndarray, gstate: np.ndarray) -> float:
     """Open-loop first arc until the guidance's first cycle, then the guidance's command."""
     if gstate[peg.GS_ACTIVE] == 0.0:
         if t_s <= params[peg.CL_T1]:
+            if params[peg.CL_ARC_NODES] > 0.0:
+                return tabulated_arc_rad(t_s, params)
             return first_arc_rad(t_s, params[peg.CL_T0], params[peg.CL_T1],
                                  params[peg.CL_THETA1])
         return params[peg.CL_THETA1]  # held between t1 and the handover
@@ -93,13 +114,31 @@ def closed_loop_pitch_rad(t_s: float, params: np.ndarray, gstate: np.ndarray) ->
 @inline_kernel
 def runs_guidance_cycle(law: int) -> bool:
     """True for a law whose command is re-solved on a guidance cycle (``guidance_cycle``)."""
-    return law == CLOSED_LOOP
+    return law in (CLOSED_LOOP, CLOSED_LOOP_3D)
+
+
+@inline_kernel
+def yaws(law: int, command: tuple) -> bool:
+    """Whether the law's thrust has a yaw out of the velocity's vertical plane now (the 3-D
+    law once guidance flies; ``command`` the guidance state the law reads)."""
+    return law == CLOSED_LOOP_3D and command[peg.GS_ACTIVE] != 0.0
+
+
+@inline_kernel
+def steering_rad(law_state: tuple, t_s: float, lon_rad: float, lat_rad: float,
+                 omega_radps: float) -> tuple[float, float]:
+    """(pitch above the local horizontal, azimuth of the thrust from east towards north) of
+    the 3-D law at t, at a vehicle at (lon, lat): guidance's pitch and yaw, the yaw measured
+    from the target plane's horizontal direction of motion there."""
+    params, command = law_state[:PARAMETER_SIZE], law_state[PARAMETER_SIZE:]
+    pitch, yaw = peg.commanded_direction_rad(t_s, command)  # type: ignore[arg-type]
+    return pitch, peg.in_plane_azimuth_rad(t_s, lon_rad, lat_rad, params, omega_radps) + yaw
 
 
 @inline_kernel
 def first_cycle_s(law: int, params: np.ndarray) -> float:
     """Time of a guided law's first guidance cycle, s (inf for an open-loop law)."""
-    if law == CLOSED_LOOP:
+    if law in (CLOSED_LOOP, CLOSED_LOOP_3D):
         return params[peg.CL_HANDOVER]
     return math.inf
 
@@ -113,13 +152,25 @@ def guidance_cycle(law, t_s, s, params, gstate, accel_mps2, guide, planet):
         flown = closed_loop_pitch_rad(t_s, params, gstate)
         if peg.update(t_s, s, params, gstate, accel_mps2, guide, planet):
             peg.blend(t_s, flown, params, gstate)
+    elif law == CLOSED_LOOP_3D:
+        lon = s[state.LONGITUDE]
+        lat = s[state.LATITUDE]
+        omega = planet.rotation_rate_radps
+        along = peg.in_plane_azimuth_rad(t_s, lon, lat, params, omega)
+        if gstate[peg.GS_ACTIVE] != 0.0:
+            pitch, yaw = peg.commanded_direction_rad(t_s, gstate)
+        else:  # the first arc flies in the plane of the velocity
+            pitch = closed_loop_pitch_rad(t_s, params, gstate)
+            yaw = s[state.HEADING] - along
+        if peg.update(t_s, s, params, gstate, accel_mps2, guide, planet):
+            peg.blend_direction(t_s, pitch, yaw, params, gstate)
 
 
 @inline_kernel
 def guided_cutoff_agrees(law, t_s, params, gstate) -> bool:
     """Whether a cut-off at t agrees with the guided law's own prediction of it (True for a
     law without one: its cut-off is the condition itself)."""
-    if law == CLOSED_LOOP:
+    if law in (CLOSED_LOOP, CLOSED_LOOP_3D):
         return peg.cutoff_agrees(t_s, params, gstate)
     return True
 
@@ -135,6 +186,10 @@ def pitch_angle_rad(law: int, params: np.ndarray, gstate: np.ndarray, t_s: float
         return linear_tangent_rad(t_s, params[0], params[1], params[2], params[3], params[4])
     if law == CLOSED_LOOP:
         return closed_loop_pitch_rad(t_s, params, gstate)
+    if law == CLOSED_LOOP_3D:
+        if gstate[peg.GS_ACTIVE] == 0.0:
+            return closed_loop_pitch_rad(t_s, params, gstate)
+        return peg.commanded_direction_rad(t_s, gstate)[0]
     return np.nan  # unknown law: the trajectory reports 'diverged' rather than crash the batch
 
 

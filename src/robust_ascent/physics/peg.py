@@ -60,26 +60,43 @@ CL_CYCLE = 7
 CL_FREEZE = 8
 CL_AGREEMENT = 9  # a cut-off counts as guided when within this of the predicted one, s
 CL_RATE_LIMIT = 10  # attitude rate at which a new command is blended in, rad/s (0: a step)
-CL_SIZE = 11
+# Out of plane (the CLOSED_LOOP_3D law of physics.guidance; zeros otherwise):
+CL_NORMAL_X = 11  # the target plane's unit normal (its angular momentum's direction), in
+CL_NORMAL_Y = 12  # the inertial frame whose x axis lies at right ascension 0
+CL_NORMAL_Z = 13
+CL_SIDEREAL_OFFSET = 14  # inertial longitude of a point = longitude + this + omega t, rad
+CL_ORBIT = 15  # 1: aim at an orbit (free injection point) with CL_SEMI_LATUS ...
+CL_SEMI_LATUS = 16  # p = a (1 - e^2), m
+CL_ECCENTRICITY = 17
+CL_PERIGEE_ARGUMENT = 18  # argument of perigee from the target plane's ascending node, rad
+CL_GRAVITY_INTEGRATED = 19  # 1: f_r = A + B t, gravity integrated apart (``_solve``)
+CL_ARC_NODES = 20  # interior nodes of a tabulated first arc (0: eq. 2's quadratic)
+CL_ARC_PITCH = 21  # their pitch, rad, at t0 + k (t1 - t0) / (nodes + 1), k = 1 ... nodes
+ARC_MAX_NODES = 3
+CL_SIZE = CL_ARC_PITCH + ARC_MAX_NODES
 
 # Per-trajectory guidance state, updated on the guidance cycle.
 GS_T_CYCLE = 0  # time of the last solution
-GS_FR0 = 1  # sin(theta) commanded at GS_T_CYCLE
+GS_FR0 = 1  # sin(theta) commanded at GS_T_CYCLE (the thrust direction's radial component)
 GS_FRDOT = 2  # its rate, 1/s
 GS_TGO = 3  # time-to-go predicted at GS_T_CYCLE
 GS_ACTIVE = 4  # 1 once the first cycle has run
 GS_BLEND_OFFSET = 5  # pitch offset, rad, faded out linearly from GS_T_CYCLE ...
 GS_BLEND_END = 6  # ... to this time (the attitude-rate limit's ramp to a new command)
-GS_FROZEN = 7  # 1 once within the terminal freeze
-GS_NEXT = 8  # time of the next cycle
-GS_ITERATIONS = 9  # Newton iterations of the last cycle (diagnostics)
-GS_SATURATED = 10  # cycles whose command asked for |sin(theta)| > 1 (clipped to +-90 deg)
-GS_UNCONVERGED = 11  # cycles whose time-to-go iteration ended before TGO_TOLERANCE_S
-GS_CYCLES = 12  # cycles solved (the terminal freeze's excepted)
-GS_LARGEST_STEP = 13  # largest change of the command at a cycle, rad (before the ramp)
-GS_SIZE = 14
-GS_COMMAND_SIZE = GS_BLEND_END + 1
-"""The leading entries of the state that the pitch command reads (physics.guidance)."""
+GS_FC0 = 7  # the thrust direction's component towards the target plane's normal (3-D)
+GS_FCDOT = 8  # its rate, 1/s
+GS_YAW_OFFSET = 9  # yaw offset, rad, faded out with the pitch offset (3-D)
+GS_FROZEN = 10  # 1 once within the terminal freeze
+GS_NEXT = 11  # time of the next cycle
+GS_ITERATIONS = 12  # Newton iterations of the last cycle (diagnostics)
+GS_SATURATED = 13  # cycles whose command asked for |sin(theta)| > 1 (clipped to +-90 deg)
+GS_UNCONVERGED = 14  # cycles whose time-to-go iteration ended before TGO_TOLERANCE_S
+GS_CYCLES = 15  # cycles solved (the terminal freeze's excepted)
+GS_LARGEST_STEP = 16  # largest change of the command at a cycle, rad (before the ramp)
+GS_HELD = 17  # cycles skipped across a staging off its nominal time (``_burn_as_planned``)
+GS_SIZE = 18
+GS_COMMAND_SIZE = GS_YAW_OFFSET + 1
+"""The leading entries of the state that the steering command reads (physics.guidance)."""
 
 FIRST_ITERATIONS = 30
 CYCLE_ITERATIONS = 6
@@ -87,6 +104,12 @@ BRACKET_ITERATIONS = 40
 """Iterations of the safeguarded second phase (``_bracketed_tgo``), run only on a cycle whose
 Newton iterations did not converge."""
 TGO_TOLERANCE_S = 1e-3
+BURN_MISMATCH = 0.25
+"""Largest relative difference between the sensed acceleration and the nominal burn's
+(``_burn_as_planned``) at which guidance re-solves; thrust and mass dispersions of a few
+per cent stay far inside it, a staging off its nominal time is far outside."""
+ORBIT_FIRST_PASSES = 3
+"""Solves of an orbit target's first cycle, each re-aimed at the last's time-to-go."""
 MAX_PHASES = 16
 Guide = namedtuple("Guide", ["end_s", "exhaust_mps", "tau_start_s", "work"])
 """What guidance knows of one trajectory's vehicle, and its work space: the nominal segments'
@@ -94,7 +117,11 @@ end times, exhaust velocities T_vac / mdot (0 without thrust) and m / mdot at ea
 start (s), and a (4, MAX_PHASES) array for the burns it models (``scratch()``)."""
 Nav = namedtuple("Nav", ["r", "vr", "vh", "h"])
 """Radius, inertial radial and horizontal speed and angular momentum r v_h (SI): now, or the
-target's."""
+target's. Out of plane (3-D), v_h is the horizontal speed within the target plane."""
+Plane = namedtuple("Plane", ["on", "z", "vz", "gz"])
+"""The out-of-plane motion that 3-D steering nulls at T (``on``; all zero in the plane): the
+distance from the target plane along its normal, m, its rate, m/s, and gravity's component
+along the normal, -mu z / r^3, m/s^2 (held over the burn)."""
 
 # 4-point Gauss-Legendre nodes and weights on [-1, 1] (exact to degree 7)
 _GL_X = np.array([-0.8611363115940526, -0.3399810435848563, 0.3399810435848563,
@@ -121,6 +148,59 @@ def commanded_pitch_rad(t_s: float, gstate: np.ndarray) -> float:
         theta += gstate[GS_BLEND_OFFSET] * (end - t_s) / (end - start)
         theta = min(max(theta, -0.5 * math.pi), 0.5 * math.pi)
     return theta
+
+
+@inline_kernel
+def solution_direction_rad(t_s: float, gstate: np.ndarray) -> tuple[float, float]:
+    """(pitch, yaw) of the last solution's steering out of plane at t: f_r and f_c linear in
+    time from the cycle (``_solve``), pitch asin(f_r) and yaw atan2(f_c, f_h), the thrust's
+    azimuth from the target plane's horizontal direction of motion. f_c is cut to what
+    |f_r| leaves when the two ask for more than a unit vector."""
+    dt = t_s - gstate[GS_T_CYCLE]
+    fr = min(1.0, max(-1.0, gstate[GS_FR0] + gstate[GS_FRDOT] * dt))
+    fc = gstate[GS_FC0] + gstate[GS_FCDOT] * dt
+    rest = 1.0 - fr * fr
+    if fc * fc > rest:
+        fc = math.copysign(math.sqrt(rest), fc)
+    return math.asin(fr), math.atan2(fc, math.sqrt(max(rest - fc * fc, 0.0)))
+
+
+@inline_kernel
+def commanded_direction_rad(t_s: float, gstate: np.ndarray) -> tuple[float, float]:
+    """(pitch, yaw) commanded between cycles out of plane: the solution's, plus the parts of
+    the step to it that the attitude-rate limit has not yet flown (``blend_direction``)."""
+    pitch, yaw = solution_direction_rad(t_s, gstate)
+    end = gstate[GS_BLEND_END]
+    if t_s < end:
+        fraction = (end - t_s) / (end - gstate[GS_T_CYCLE])
+        pitch = min(max(pitch + gstate[GS_BLEND_OFFSET] * fraction, -0.5 * math.pi),
+                    0.5 * math.pi)
+        yaw += gstate[GS_YAW_OFFSET] * fraction
+    return pitch, yaw
+
+
+@inline_kernel
+def blend_direction(t_s: float, flown_pitch_rad: float, flown_yaw_rad: float,
+                    params: np.ndarray, gstate: np.ndarray) -> None:
+    """``blend`` out of plane: the step from the direction flown until now to the new
+    solution's, in pitch and yaw (wrapped to +-180 deg), as one ramp whose length is the
+    angle between the two directions (small-angle: sqrt(d_pitch^2 + cos^2(pitch) d_yaw^2))
+    over the rate limit."""
+    pitch, yaw = solution_direction_rad(t_s, gstate)
+    d_pitch = flown_pitch_rad - pitch
+    d_yaw = (flown_yaw_rad - yaw + math.pi) % (2.0 * math.pi) - math.pi
+    angle = math.sqrt(d_pitch * d_pitch + (math.cos(pitch) * d_yaw) ** 2)
+    if angle == angle:  # a NaN command is left as the law gave it
+        gstate[GS_LARGEST_STEP] = max(gstate[GS_LARGEST_STEP], angle)
+    rate = params[CL_RATE_LIMIT]
+    if rate > 0.0 and angle > 0.0:
+        gstate[GS_BLEND_OFFSET] = d_pitch
+        gstate[GS_YAW_OFFSET] = d_yaw
+        gstate[GS_BLEND_END] = t_s + angle / rate
+    else:
+        gstate[GS_BLEND_OFFSET] = 0.0
+        gstate[GS_YAW_OFFSET] = 0.0
+        gstate[GS_BLEND_END] = -math.inf
 
 
 @inline_kernel
@@ -207,11 +287,27 @@ def _phases(t_s, tgo_s, accel_now, guide):
     return n
 
 
+@inline_kernel
+def _radius_at(x, tgo_s, now, aim):
+    """The radius predicted at the fraction x of T: the cubic Hermite between the radius and
+    radial speed now and at the aim."""
+    h00 = (1.0 + 2.0 * x) * (1.0 - x) * (1.0 - x)
+    h10 = x * (1.0 - x) * (1.0 - x)
+    h01 = x * x * (3.0 - 2.0 * x)
+    h11 = x * x * (x - 1.0)
+    return h00 * now.r + h10 * tgo_s * now.vr + h01 * aim.r + h11 * tgo_s * aim.vr
+
+
 @kernel
-def _solve(tgo, n, work, now, aim, mu, accel_now):
+def _solve(tgo, n, work, now, aim, mu, accel_now, plane, integrated):
     """A, B for time-to-go T, and the angular-momentum residual and its T-derivative, over the
     n burns in ``work`` (``_phases``) from the navigated state ``now`` to the target ``aim``
-    (Nav bundles)."""
+    (Nav bundles): (f_r0, f_rdot, f_c0, f_cdot, residual, slope). Out of plane
+    (``plane.on``), the thrust direction's component along the target plane's normal is
+    linear too, f_c = C + D t, with C and D from the same thrust integrals, so that the
+    distance from the plane and its rate both reach zero at T (the plane control of PEG and
+    UPFG: Jaggers 1977; Brand, Brown and Higgins 1973); the horizontal component is then
+    sqrt(1 - f_r^2 - f_c^2). f_c is 0 in the plane."""
     start = work[0]
     duration = work[1]
     ve = work[2]
@@ -238,43 +334,79 @@ def _solve(tgo, n, work, now, aim, mu, accel_now):
     det = v0 * p1 - v1 * p0
     dv = vr_t - vr
     dr = r_t - r - vr * tgo
-    a = (dv * p1 - v1 * dr) / det
-    b = (v0 * dr - p0 * dv) / det
     k_last = n - 1
     accel_end = ve[k_last] / (tau[k_last] - duration[k_last])
-    fr0 = a + (mu / (r * r) - vh * vh / r) / accel_now
-    frt = a + b * tgo + (mu / (r_t * r_t) - vh_t * vh_t / r_t) / accel_end
-    frdot = (frt - fr0) / tgo
-    # int r a f_h dt over the burns, f_h = sqrt(1 - f_r^2), r a cubic Hermite
+    if integrated:
+        # gravity less centrifugal acceleration integrated apart, along the predicted path
+        # (r the cubic Hermite below, v_h growing with the ideal speed gained, the thrust
+        # integral b_0 up to t): the thrust's radial component itself is then A + B t,
+        # continuous across staging, as UPFG's thrust direction is (Brand, Brown and
+        # Higgins 1973)
+        g1 = 0.0
+        g2 = 0.0
+        gained = 0.0
+        for k in range(n):
+            half = 0.5 * duration[k]
+            for q in range(_GL_X.shape[0]):
+                u = start[k] + half * (1.0 + _GL_X[q])
+                radius = _radius_at(u / tgo, tgo, now, aim)
+                gain = gained - ve[k] * math.log(1.0 - (u - start[k]) / tau[k])
+                speed = vh + (vh_t - vh) * gain / v0
+                g = mu / (radius * radius) - speed * speed / radius
+                w = half * _GL_W[q]
+                g1 += w * g
+                g2 += w * (tgo - u) * g
+            gained -= ve[k] * math.log(1.0 - duration[k] / tau[k])
+        dv += g1
+        dr += g2
+        fr0 = (dv * p1 - v1 * dr) / det
+        frdot = (v0 * dr - p0 * dv) / det
+        frt = fr0 + frdot * tgo
+    else:
+        a = (dv * p1 - v1 * dr) / det
+        b = (v0 * dr - p0 * dv) / det
+        fr0 = a + (mu / (r * r) - vh * vh / r) / accel_now
+        frt = a + b * tgo + (mu / (r_t * r_t) - vh_t * vh_t / r_t) / accel_end
+        frdot = (frt - fr0) / tgo
+    fc0 = 0.0
+    fcdot = 0.0
+    if plane.on:
+        # v_z + int a f_c + g_z T = 0 and z + v_z T + int int a f_c + g_z T^2 / 2 = 0
+        dvz = -plane.vz - plane.gz * tgo
+        dz = -plane.z - plane.vz * tgo - 0.5 * plane.gz * tgo * tgo
+        fc0 = (dvz * p1 - v1 * dz) / det
+        fcdot = (v0 * dz - p0 * dvz) / det
+    # int r a f_h dt over the burns, f_h = sqrt(1 - f_r^2 - f_c^2), r a cubic Hermite
     total = 0.0
     for k in range(n):
         half = 0.5 * duration[k]
         for q in range(_GL_X.shape[0]):
             u = start[k] + half * (1.0 + _GL_X[q])
-            x = u / tgo
-            h00 = (1.0 + 2.0 * x) * (1.0 - x) * (1.0 - x)
-            h10 = x * (1.0 - x) * (1.0 - x)
-            h01 = x * x * (3.0 - 2.0 * x)
-            h11 = x * x * (x - 1.0)
-            radius = h00 * r + h10 * tgo * vr + h01 * r_t + h11 * tgo * vr_t
+            radius = _radius_at(u / tgo, tgo, now, aim)
             f = fr0 + frdot * u
             accel = ve[k] / (tau[k] - (u - start[k]))
-            total += half * _GL_W[q] * radius * accel * math.sqrt(max(1.0 - f * f, 0.0))
+            across = 1.0 - f * f
+            if plane.on:
+                c = fc0 + fcdot * u
+                across -= c * c
+            total += half * _GL_W[q] * radius * accel * math.sqrt(max(across, 0.0))
     residual = total - (h_t - h)
     slope = r_t * accel_end * math.sqrt(max(1.0 - frt * frt, 1e-6))
-    return fr0, frdot, residual, slope
+    return fr0, frdot, fc0, fcdot, residual, slope
 
 
 @kernel
-def _bracketed_tgo(t_s, lo, r_lo, hi, r_hi, accel_now, guide, now, aim, mu):
+def _bracketed_tgo(t_s, lo, r_lo, hi, r_hi, accel_now, guide, now, aim, mu, plane, params):
     """The root of the angular-momentum residual R(T) between ``lo`` (R < 0) and ``hi``
     (R > 0) by the Illinois variant of regula falsi (Dowell and Jarratt, BIT 11, 1971): the
     secant through the bracket's ends uses R's true change with T, A and B's included,
-    which Newton's analytic slope leaves out. Returns (T, f_r0, f_rdot, converged); T is NaN
-    when a trial cannot be solved."""
+    which Newton's analytic slope leaves out. Returns (T, f_r0, f_rdot, f_c0, f_cdot,
+    converged); T is NaN when a trial cannot be solved."""
     side = 0
     fr0 = np.nan
     frdot = np.nan
+    fc0 = 0.0
+    fcdot = 0.0
     tgo = np.nan
     for _ in range(BRACKET_ITERATIONS):
         tgo = hi - r_hi * (hi - lo) / (r_hi - r_lo)
@@ -282,10 +414,12 @@ def _bracketed_tgo(t_s, lo, r_lo, hi, r_hi, accel_now, guide, now, aim, mu):
             tgo = 0.5 * (lo + hi)
         n = _phases(t_s, tgo, accel_now, guide)
         if n == 0:
-            return np.nan, fr0, frdot, False
-        fr0, frdot, residual, _ = _solve(tgo, n, guide.work, now, aim, mu, accel_now)
+            return np.nan, fr0, frdot, fc0, fcdot, False
+        fr0, frdot, fc0, fcdot, residual, _ = _solve(tgo, n, guide.work, now, aim, mu,
+                                                     accel_now, plane,
+                                                     params[CL_GRAVITY_INTEGRATED] != 0.0)
         if not math.isfinite(residual):
-            return np.nan, fr0, frdot, False
+            return np.nan, fr0, frdot, fc0, fcdot, False
         if residual > 0.0:
             hi, r_hi = tgo, residual
             if side == 1:
@@ -297,8 +431,8 @@ def _bracketed_tgo(t_s, lo, r_lo, hi, r_hi, accel_now, guide, now, aim, mu):
                 r_hi *= 0.5
             side = -1
         if hi - lo < TGO_TOLERANCE_S:
-            return tgo, fr0, frdot, True
-    return tgo, fr0, frdot, False
+            return tgo, fr0, frdot, fc0, fcdot, True
+    return tgo, fr0, frdot, fc0, fcdot, False
 
 
 @inline_kernel
@@ -307,16 +441,109 @@ def scratch() -> np.ndarray:
     return np.empty((4, MAX_PHASES))
 
 
+@inline_kernel
+def _burn_as_planned(t_s, accel_now, guide):
+    """Whether the sensed acceleration is that of the burn the nominal timeline puts at t,
+    within BURN_MISMATCH: a booster that burns a little longer than nominal (a thrust
+    dispersion), or a stage that ignites later, puts the vehicle in another burn than the
+    timeline for a second or two, and a solution for the wrong burn can be far off (a
+    90 deg command). Such cycles are skipped, as flight software inhibits guidance across
+    staging."""
+    end_s = guide.end_s
+    exhaust_mps = guide.exhaust_mps
+    for j in range(end_s.shape[0]):
+        if end_s[j] > t_s + 1e-9:
+            if exhaust_mps[j] <= 0.0:
+                return accel_now <= 0.0
+            start = end_s[j - 1] if j > 0 else 0.0
+            expected = exhaust_mps[j] / (guide.tau_start_s[j] - (t_s - start))
+            return abs(accel_now / expected - 1.0) <= BURN_MISMATCH
+    return True
+
+
+@inline_kernel
+def normal_enu(inertial_longitude_rad, lat_rad, params):
+    """The target plane's unit normal (CL_NORMAL_*) in the local east, north, up frame at
+    this inertial longitude and latitude."""
+    cl = math.cos(inertial_longitude_rad)
+    sl = math.sin(inertial_longitude_rad)
+    ct = math.cos(lat_rad)
+    st = math.sin(lat_rad)
+    nx = params[CL_NORMAL_X]
+    ny = params[CL_NORMAL_Y]
+    nz = params[CL_NORMAL_Z]
+    towards = nx * cl + ny * sl  # the normal's equatorial part along the meridian's plane
+    return -nx * sl + ny * cl, -st * towards + nz * ct, ct * towards + nz * st
+
+
+@inline_kernel
+def in_plane_azimuth_rad(t_s, lon_rad, lat_rad, params, omega_radps):
+    """Azimuth (from east towards north) of the target plane's horizontal direction of
+    motion at the vehicle: the direction of n x r_hat, whose local components are
+    (n_north, -n_east)."""
+    lam = lon_rad + params[CL_SIDEREAL_OFFSET] + omega_radps * t_s
+    n_e, n_n, _ = normal_enu(lam, lat_rad, params)
+    return math.atan2(-n_e, n_n)
+
+
+@inline_kernel
+def steers_out_of_plane(params) -> bool:
+    """Whether the row carries a target plane (a unit normal; zeros: steering in the plane of
+    the launch azimuth)."""
+    return (params[CL_NORMAL_X] != 0.0 or params[CL_NORMAL_Y] != 0.0
+            or params[CL_NORMAL_Z] != 0.0)
+
+
+@inline_kernel
+def _argument_of_latitude_rad(inertial_longitude_rad, lat_rad, params):
+    """The vehicle's angle in the target plane from its ascending node (z x n)."""
+    cl = math.cos(inertial_longitude_rad)
+    sl = math.sin(inertial_longitude_rad)
+    ct = math.cos(lat_rad)
+    st = math.sin(lat_rad)
+    nx = params[CL_NORMAL_X]
+    ny = params[CL_NORMAL_Y]
+    nz = params[CL_NORMAL_Z]
+    along_node = ct * (nx * sl - ny * cl)
+    across_node = -nz * ct * (nx * cl + ny * sl) + (nx * nx + ny * ny) * st
+    return math.atan2(across_node, along_node)
+
+
+@inline_kernel
+def _orbit_aim(params, argument_of_latitude_rad, now, tgo_s, mu):
+    """The target orbit's state (a Nav bundle) where the vehicle is predicted to be at T: its
+    argument of latitude advanced by T times the mean of the angular rates now and at the
+    aim (v_h / r), from the aim of the last guess; the true anomaly there is that less the
+    argument of perigee. Re-aimed every cycle, the injection point floats to where the burn
+    ends (``docs/model.md``, "Orbit targets")."""
+    p = params[CL_SEMI_LATUS]
+    e = params[CL_ECCENTRICITY]
+    root = math.sqrt(mu / p)
+    rate_now = now.vh / now.r
+    anomaly = argument_of_latitude_rad + tgo_s * rate_now - params[CL_PERIGEE_ARGUMENT]
+    for _ in range(2):  # the rate at the aim depends on the aim
+        radius = p / (1.0 + e * math.cos(anomaly))
+        rate_aim = root * (1.0 + e * math.cos(anomaly)) / radius
+        anomaly = (argument_of_latitude_rad + 0.5 * tgo_s * (rate_now + rate_aim)
+                   - params[CL_PERIGEE_ARGUMENT])
+    ring = 1.0 + e * math.cos(anomaly)
+    radius = p / ring
+    vh = root * ring
+    return Nav(radius, root * e * math.sin(anomaly), vh, radius * vh)
+
+
 @kernel
 def update(t_s, s, params, gstate, accel_now, guide, planet):
-    """One guidance cycle at time t: re-solve A, B and T from the navigated state.
+    """One guidance cycle at time t: re-solve A, B (and C, D out of plane) and T from the
+    navigated state.
 
     ``s`` is the kernel state tuple (physics.state), Earth-relative; guidance works with the
-    inertial radial and horizontal speeds. ``accel_now`` is the sensed acceleration, m/s^2;
-    ``guide`` the trajectory's Guide bundle, ``planet`` physics.state.Planet. Returns True
-    when a new solution replaced the command. The command is kept (the last good solution
-    flies on) when the solution is not finite, and when the time-to-go did not converge once
-    a converged solution exists; the first cycle flies what it found, there being nothing
+    inertial radial and horizontal speeds (and, steering out of plane, the distance from the
+    target plane and its rate). ``accel_now`` is the sensed acceleration, m/s^2; ``guide``
+    the trajectory's Guide bundle, ``planet`` physics.state.Planet. Returns True when a new
+    solution replaced the command. The command is kept (the last good solution flies on)
+    when the solution is not finite, and when the time-to-go did not converge once a
+    converged solution exists; the first cycle flies what it found, there being nothing
     better to hold.
     """
     gstate[GS_NEXT] = t_s + params[CL_CYCLE]
@@ -325,31 +552,49 @@ def update(t_s, s, params, gstate, accel_now, guide, planet):
         if gstate[GS_FROZEN] != 0.0 or predicted < params[CL_FREEZE]:
             gstate[GS_FROZEN] = 1.0
             return False
+    if gstate[GS_ACTIVE] != 0.0 and not _burn_as_planned(t_s, accel_now, guide):
+        gstate[GS_HELD] += 1.0
+        return False  # staging off its nominal time: the last solution flies on
     lat = s[state.LATITUDE]
     r = planet.radius_m + s[state.ALTITUDE]
     v = s[state.SPEED]
     gamma = s[state.FLIGHT_PATH_ANGLE]
     psi = s[state.HEADING]
     omega_radps = planet.rotation_rate_radps
+    mu = planet.mu_m3ps2
     vr = v * math.sin(gamma)
     east = v * math.cos(gamma) * math.cos(psi) + omega_radps * r * math.cos(lat)
     north = v * math.cos(gamma) * math.sin(psi)
-    vh = math.sqrt(east * east + north * north)
+    plane = Plane(False, 0.0, 0.0, 0.0)
+    u_now = 0.0
+    if steers_out_of_plane(params):
+        lam = s[state.LONGITUDE] + params[CL_SIDEREAL_OFFSET] + omega_radps * t_s
+        n_e, n_n, n_u = normal_enu(lam, lat, params)
+        vh = (east * n_n - north * n_e) / math.sqrt(n_e * n_e + n_n * n_n)
+        z = r * n_u
+        plane = Plane(True, z, east * n_e + north * n_n + vr * n_u, -mu * z / (r * r * r))
+        u_now = _argument_of_latitude_rad(lam, lat, params)
+    else:
+        vh = math.sqrt(east * east + north * north)
+    orbit = params[CL_ORBIT] != 0.0
+    now = Nav(r, vr, vh, r * vh)
     r_t = params[CL_TARGET_RADIUS]
-    vr_t = params[CL_TARGET_RADIAL_SPEED]
     vh_t = params[CL_TARGET_HORIZONTAL_SPEED]
-    h = r * vh
-    h_t = r_t * vh_t
-    now = Nav(r, vr, vh, h)
-    aim = Nav(r_t, vr_t, vh_t, h_t)
+    aim = Nav(r_t, params[CL_TARGET_RADIAL_SPEED], vh_t, r_t * vh_t)
     end_s = guide.end_s
     exhaust_mps = guide.exhaust_mps
+    passes = 1
     if gstate[GS_ACTIVE] != 0.0:
         tgo = gstate[GS_TGO] - (t_s - gstate[GS_T_CYCLE])
         iterations = CYCLE_ITERATIONS
+        if orbit:
+            aim = _orbit_aim(params, u_now, now, tgo, mu)
     else:
+        if orbit:
+            aim = _orbit_aim(params, u_now, now, 0.0, mu)
+            passes = ORBIT_FIRST_PASSES
         # first guess: the ideal burn time of the speed still to gain
-        dv = math.sqrt((vh_t - vh) ** 2 + (vr_t - vr) ** 2)
+        dv = math.sqrt((aim.vh - vh) ** 2 + (aim.vr - vr) ** 2)
         j = 0
         for k in range(exhaust_mps.shape[0]):
             if exhaust_mps[k] > 0.0 and end_s[k] > t_s:
@@ -360,37 +605,48 @@ def update(t_s, s, params, gstate, accel_now, guide, planet):
         iterations = FIRST_ITERATIONS
     fr0 = np.nan
     frdot = np.nan
+    fc0 = 0.0
+    fcdot = 0.0
     used = 0
     converged = False
-    # the residual R(T) grows with T: the trials on either side of its root bracket it
-    lo = -1.0
-    r_lo = 0.0
-    hi = -1.0
-    r_hi = 0.0
-    for _ in range(iterations):
-        n = _phases(t_s, tgo, accel_now, guide)
-        if n == 0 or not tgo > 0.0:
-            return False
-        fr0, frdot, residual, slope = _solve(tgo, n, guide.work, now, aim, planet.mu_m3ps2,
-                                             accel_now)
-        if residual < 0.0 and (lo < 0.0 or tgo > lo):
-            lo, r_lo = tgo, residual
-        elif residual > 0.0 and (hi < 0.0 or tgo < hi):
-            hi, r_hi = tgo, residual
-        step = residual / slope
-        new = min(max(tgo - step, 0.5 * tgo), 1.5 * tgo + 1.0)
-        used += 1
-        converged = abs(new - tgo) < TGO_TOLERANCE_S
-        tgo = new
-        if converged:
+    for attempt in range(passes):
+        if attempt > 0:
+            aim = _orbit_aim(params, u_now, now, tgo, mu)  # re-aimed at the solved T
+        converged = False
+        # the residual R(T) grows with T: the trials on either side of its root bracket it
+        lo = -1.0
+        r_lo = 0.0
+        hi = -1.0
+        r_hi = 0.0
+        for _ in range(iterations):
+            n = _phases(t_s, tgo, accel_now, guide)
+            if n == 0 or not tgo > 0.0:
+                return False
+            fr0, frdot, fc0, fcdot, residual, slope = _solve(
+                tgo, n, guide.work, now, aim, mu, accel_now, plane,
+                params[CL_GRAVITY_INTEGRATED] != 0.0)
+            if residual < 0.0 and (lo < 0.0 or tgo > lo):
+                lo, r_lo = tgo, residual
+            elif residual > 0.0 and (hi < 0.0 or tgo < hi):
+                hi, r_hi = tgo, residual
+            step = residual / slope
+            new = min(max(tgo - step, 0.5 * tgo), 1.5 * tgo + 1.0)
+            used += 1
+            converged = abs(new - tgo) < TGO_TOLERANCE_S
+            tgo = new
+            if converged:
+                break
+        if not converged and 0.0 < lo < hi:
+            # Newton cycled (its slope leaves out how A and B change with T): close the bracket
+            found, f0, fdot, c0, cdot, closed = _bracketed_tgo(t_s, lo, r_lo, hi, r_hi,
+                                                               accel_now, guide, now, aim, mu,
+                                                               plane, params)
+            if closed and math.isfinite(f0) and math.isfinite(fdot):
+                tgo, fr0, frdot, fc0, fcdot, converged = found, f0, fdot, c0, cdot, True
+        if not math.isfinite(tgo):
             break
-    if not converged and 0.0 < lo < hi:
-        # Newton cycled (its slope leaves out how A and B change with T): close the bracket
-        found, f0, fdot, closed = _bracketed_tgo(t_s, lo, r_lo, hi, r_hi, accel_now, guide,
-                                                 now, aim, planet.mu_m3ps2)
-        if closed and math.isfinite(f0) and math.isfinite(fdot):
-            tgo, fr0, frdot, converged = found, f0, fdot, True
-    if not (math.isfinite(fr0) and math.isfinite(frdot) and math.isfinite(tgo)):
+    if not (math.isfinite(fr0) and math.isfinite(frdot) and math.isfinite(tgo)
+            and math.isfinite(fc0) and math.isfinite(fcdot)):
         return False
     gstate[GS_CYCLES] += 1.0
     if not converged:
@@ -404,6 +660,8 @@ def update(t_s, s, params, gstate, accel_now, guide, planet):
     gstate[GS_T_CYCLE] = t_s
     gstate[GS_FR0] = fr0
     gstate[GS_FRDOT] = frdot
+    gstate[GS_FC0] = fc0
+    gstate[GS_FCDOT] = fcdot
     gstate[GS_TGO] = tgo
     gstate[GS_ACTIVE] = 1.0
     gstate[GS_ITERATIONS] = used

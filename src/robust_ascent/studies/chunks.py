@@ -24,16 +24,17 @@ from robust_ascent.data.aero_tables import AeroTable
 from robust_ascent.errors import ConfigError, RobustAscentError
 from robust_ascent.guidance import law_of
 from robust_ascent.interrupts import sigint_deferred
+from robust_ascent.simulate import GuidanceDiagnostics
 
 RUN_FILE = "run.json"
 """The manifest of a folder of kept chunks: the run's identity and settings."""
-CHUNK_FORMAT = 3  # 2: with the guidance diagnostics; 3: and the loads
+CHUNK_FORMAT = 4  # 2: with the guidance diagnostics; 3: and the loads; 4: held cycles
 CHUNK_ARRAYS = ("final", "final_time", "status", "propellant_left_kg", "guidance", "loads")
 """The arrays of a kept chunk, in the order fly_samples returns them."""
 
 Chunk = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]
 """Final states (n, 7), final times, status codes (the kernel's), propellant left, the guidance
-diagnostics (n, 4: simulate.GuidanceDiagnostics.columns, zeros for an open-loop law) and the
+diagnostics (n, 5: simulate.GuidanceDiagnostics.columns, zeros for an open-loop law) and the
 loads (n, 6: simulate.LoadDiagnostics.columns) of n samples."""
 
 
@@ -191,7 +192,8 @@ class ChunkStore:
         final, final_time, status, left, guidance, loads = chunk
         n = b - a
         if (final.shape != (n, 7) or any(x.shape != (n,) for x in (final_time, status, left))
-                or guidance.shape != (n, 4) or loads.shape != (n, 6) or final.dtype.kind != "f"
+                or guidance.shape != (n, len(GuidanceDiagnostics.NAMES))
+                or loads.shape != (n, 6) or final.dtype.kind != "f"
                 or status.dtype.kind not in "iu" or guidance.dtype.kind not in "iu"
                 or loads.dtype.kind != "f"):
             return None

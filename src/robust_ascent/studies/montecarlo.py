@@ -120,7 +120,7 @@ def fly_samples(config: Config, design: tuple[float, ...], factors: np.ndarray,
                 aero_table: AeroTable, *, threads: int | None = None,
                 ) -> Chunk:
     """Fly one chunk of samples: (final states (n, 7), final times, status codes, propellant
-    left aboard, guidance diagnostics (n, 4), loads (n, 6): see studies.chunks.Chunk).
+    left aboard, guidance diagnostics (n, 5), loads (n, 6): see studies.chunks.Chunk).
 
     A top-level function so that worker processes and Dask workers can run it. It receives the
     chunk's factors and the aerodynamic table itself, so a remote worker needs no files.
@@ -345,25 +345,46 @@ def std_confidence_interval(values: np.ndarray, level: float = 0.95) -> tuple[fl
 
 def quantities(
     config: Config, result: SimulationResult
-) -> dict[str, tuple[np.ndarray, float | None]]:
-    """Terminal quantities and their targets; speed and flight-path angle in the target frame."""
+) -> dict[str, tuple[np.ndarray, float | np.ndarray | None]]:
+    """Terminal quantities and their targets; speed and flight-path angle in the target frame.
+    An orbit target's perigee and apogee are its own; where its injection point is free, the
+    targets of h, V and gamma are the orbit's state at each flight's injection point
+    (``SimulationResult.aim``, one per trajectory)."""
     target = config.target
     frame = target.velocity_frame
+    orbit = config.mission.target.orbit
+    if orbit is not None:
+        r_p, r_a = orbit.radii_m(config.earth.radius_m)
+        perigee_km, apogee_km = ((r_p - config.earth.radius_m) / 1e3,
+                                 (r_a - config.earth.radius_m) / 1e3)
+    else:
+        perigee_km = apogee_km = target.altitude_m / 1e3
+    aim = result.aim
+    goals: tuple[float | np.ndarray, ...] = (
+        (target.altitude_m, target.speed_mps, target.flight_path_angle_deg) if aim is None
+        else (aim[:, 0], aim[:, 1], aim[:, 2]))
     return {
-        "altitude_m": (result.altitude_m, target.altitude_m),
-        "speed_mps": (result.speed_in(frame), target.speed_mps),
-        "flight_path_angle_deg": (result.flight_path_angle_in(frame),
-                                  target.flight_path_angle_deg),
+        "altitude_m": (result.altitude_m, goals[0]),
+        "speed_mps": (result.speed_in(frame), goals[1]),
+        "flight_path_angle_deg": (result.flight_path_angle_in(frame), goals[2]),
         "mass_kg": (result.mass_kg, None),
-        "perigee_altitude_km": (result.perigee_altitude_km, target.altitude_m / 1e3),
-        "apogee_altitude_km": (result.apogee_altitude_km, target.altitude_m / 1e3),
+        "perigee_altitude_km": (result.perigee_altitude_km, perigee_km),
+        "apogee_altitude_km": (result.apogee_altitude_km, apogee_km),
     }
 
 
-def describe(values: np.ndarray, target: float | None) -> dict[str, Any]:
-    """mean, std (eq. 13-14, population), mean |x - target|, p05/p50/p95, min, max."""
+def _where(goal: float | np.ndarray | None, mask: np.ndarray) -> float | np.ndarray | None:
+    """A quantity's target for the samples of ``mask`` (one per sample, or one for all)."""
+    return goal[mask] if isinstance(goal, np.ndarray) else goal
+
+
+def describe(values: np.ndarray, target: float | np.ndarray | None) -> dict[str, Any]:
+    """mean, std (eq. 13-14, population), mean |x - target|, p05/p50/p95, min, max; the
+    target is one value, or one per value."""
     x = np.asarray(values, dtype=float)
-    x = x[np.isfinite(x)]
+    finite = np.isfinite(x)
+    target = _where(target, finite)
+    x = x[finite]
     if x.size == 0:
         keys = ("mean", "std", "mean_abs_dev_from_target", "p05", "p50", "p95", "min", "max")
         return dict.fromkeys(keys)
@@ -410,9 +431,8 @@ def summarize(mc: MonteCarloResult, config: Config,
         "success": {"fraction": count / mc.samples,
                     "ci95": list(wilson_interval(count, mc.samples)),
                     "count": count,
-                    "tolerances": {"altitude_m": tolerances.altitude_m,
-                                   "speed_mps": tolerances.speed_mps,
-                                   "flight_path_angle_deg": tolerances.flight_path_angle_deg}},
+                    "tolerances": tolerances.model_dump(),
+                    "plane": mc.result.plane_misses is not None},
         "executor": mc.executor,
         "workers": mc.workers,
         "wall_time_s": mc.wall_time_s,
@@ -420,7 +440,7 @@ def summarize(mc: MonteCarloResult, config: Config,
         "clipped_samples": mc.clipped_samples,
     }
     for name, (values, target) in quantities(config, mc.result).items():
-        summary[name] = describe(values[ok], target)
+        summary[name] = describe(values[ok], _where(target, ok))
     low, high = std_confidence_interval(mc.result.altitude_m[ok])
     summary["altitude_m"]["std_ci95"] = [low, high]
     if mc.propellant_left_kg is not None:
@@ -433,14 +453,14 @@ def summarize(mc: MonteCarloResult, config: Config,
     summary["samples_for_confidence"] = {
         "probability": probability, "confidence": DEFAULT_CONFIDENCE,
         "samples_with_no_failure": samples_for_confidence(probability, DEFAULT_CONFIDENCE)}
-    summary["reached"] = {name: describe(values[reached], target) for name, (values, target)
-                          in quantities(config, mc.result).items()
+    summary["reached"] = {name: describe(values[reached], _where(target, reached))
+                          for name, (values, target) in quantities(config, mc.result).items()
                           if name in ("altitude_m", "speed_mps", "flight_path_angle_deg")}
     depleted = mc.result.depleted
     if np.any(depleted):
         # the shortfall of the flights that ran dry before their cut-off
-        summary["depleted"] = {name: describe(values[depleted], target) for name, (values, target)
-                               in quantities(config, mc.result).items()
+        summary["depleted"] = {name: describe(values[depleted], _where(target, depleted))
+                               for name, (values, target) in quantities(config, mc.result).items()
                                if name in ("altitude_m", "speed_mps", "flight_path_angle_deg")}
     if mc.propellant_left_kg is not None:
         summary["reached"]["propellant_left_kg"] = describe(mc.propellant_left_kg[reached],
@@ -473,5 +493,7 @@ def guidance_summary(diagnostics: GuidanceDiagnostics) -> dict[str, Any]:
         "cycles_mean": float(np.mean(diagnostics.cycles)) if diagnostics.cycles.size else None,
         "clipped_cycles_max": int(np.max(diagnostics.clipped_cycles, initial=0)),
         "unconverged_cycles_max": int(np.max(diagnostics.unconverged_cycles, initial=0)),
+        "flights_with_held_cycles": int(np.count_nonzero(diagnostics.held_cycles)),
+        "held_cycles_max": int(np.max(diagnostics.held_cycles, initial=0)),
     }
 
