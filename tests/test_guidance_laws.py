@@ -305,3 +305,18 @@ def test_tabulated_first_arc_flies_and_checks_its_nodes():
     assert result.mass_kg[0] > 158_500.0  # benchmarks/paper_tabulated_study.toml: 158 590 kg
     with pytest.raises(DesignError, match="theta_q2_deg = 95"):
         LAWS["closed-loop-tabulated"].flight([[150.0, 60.0, 95.0, 30.0, 27.0]], config)
+
+
+def test_a_law_needs_a_kernel_code_of_its_own():
+    """A new law that reuses a taken kernel code (here the out-of-plane closed loop's) would
+    fly another law's branch; registering it says so. A variant may share its parent's."""
+    from robust_ascent.guidance import GuidanceLaw, registered
+
+    class Clash(GuidanceLaw):
+        name = "clash"
+        code = kernel.CLOSED_LOOP_3D
+
+    with pytest.raises(ValueError, match="kernel code 4 is taken"):
+        registered(Clash)
+    assert "clash" not in LAWS
+    assert LAWS["closed-loop-tabulated"].code == LAWS["closed-loop"].code

@@ -243,6 +243,12 @@ def registered(cls: type[GuidanceLaw]) -> type[GuidanceLaw]:
     """Class decorator: put an instance of the law in LAWS under its name."""
     if cls.name in LAWS:
         raise ValueError(f"guidance law '{cls.name}' is registered twice")
+    # a law's kernel code is its own, or its parent's (a variant of the same kernel law)
+    taken = {law.code: law.name for law in LAWS.values() if type(law) not in cls.__mro__}
+    taken[kernel.CLOSED_LOOP_3D] = "closed-loop (out of plane)"
+    if cls.code in taken:
+        raise ValueError(f"guidance law '{cls.name}': kernel code {cls.code} is taken by "
+                         f"'{taken[cls.code]}'; give it a code of its own (physics/guidance.py)")
     LAWS[cls.name] = cls()
     return cls
 

@@ -15,8 +15,9 @@ from pydantic import BaseModel
 
 from robust_ascent.optimize.study import Bounds, Study
 
+# a value to uncomment, for unset fields
 UNSET_EXAMPLES = {"min_success_probability": 0.9, "max_dynamic_pressure_kpa": 43.8,
-                  "max_q_alpha_kpa_deg": 183.0, "max_attitude_rate_dps": 1.0}  # a value to uncomment, for unset fields
+                  "max_q_alpha_kpa_deg": 183.0, "max_attitude_rate_dps": 1.0}
 HEADER = """\
 # robust-ascent study file: what `ascent optimize` optimises and how.
 # Every setting is shown at its default (the paper's); a study file may give only the
