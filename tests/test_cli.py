@@ -49,7 +49,8 @@ def test_simulate_says_whether_the_target_was_reached(capsys, tmp_path):
     assert data["misses"]["altitude_m"] == pytest.approx(
         data["final"]["altitude_m"] - 200_000.0)
     assert data["tolerances"] == {"altitude_m": 1000.0, "speed_mps": 10.0,
-                                  "flight_path_angle_deg": 0.1}
+                                  "flight_path_angle_deg": 0.1, "inclination_deg": 0.01,
+                                  "node_deg": 0.01}
     assert main(["simulate", "--design", "150,370,26"]) == 0
     out = " ".join(capsys.readouterr().out.split())
     assert "target NOT reached" in out and "altitude +8.427 km" in out

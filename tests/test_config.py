@@ -154,7 +154,8 @@ def test_bad_aero_table_is_named(tmp_path):
     ('[numerics]\nmethd = "rk4"\n', "numerics.methd: unknown key; did you mean 'method'?"),
     ('[mission.target.orbit]\nperigee_altitude_m = 2e5\napogee_altitud_m = 3e5\n',
      "did you mean 'apogee_altitude_m'? this table takes perigee_altitude_m, "
-     "apogee_altitude_m, inclination_deg"),
+     "apogee_altitude_m, semi_major_axis_m, eccentricity, inclination_deg, node_deg, "
+     "argument_of_perigee_deg"),
 ])
 def test_a_misspelt_key_gets_the_nearest_name_and_its_tables_keys(text, expected):
     """The hint names the key meant and lists the table's keys, wherever the table is (the
