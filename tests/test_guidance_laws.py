@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -178,6 +179,10 @@ def test_a_cutoff_out_of_reach_is_depleted(config):
 
 # --- the closed-loop law ----------------------------------------------------------------------
 CL_DESIGNS = [(153.54, 25.34), (165.0, 23.0)]
+# benchmarks/paper_tabulated_study.toml's optimum (GA 100 x 100, pattern-search polish)
+TABULATED_OPTIMUM = (153.5491968728986, 73.18290463658823, 65.49535487743317,
+                     47.67421183463604, 39.31431529660733, 35.91709003261815,
+                     33.15297494885878, 30.562277685654664, 27.50616245478906)
 
 
 @pytest.fixture(scope="module")
@@ -282,29 +287,45 @@ def test_a_relative_target_is_refused_for_closed_loop(config):
 
 
 def test_tabulated_first_arc_by_hand():
-    """closed-loop-tabulated's first arc: 90 deg at t0, the nodes' pitch at a quarter, half
-    and three quarters of [t0, t1], theta1 at t1, linear in time between (hand values)."""
+    """closed-loop-tabulated's first arc: 90 deg at t0, the nodes' pitch at k/8 of [t0, t1]
+    (k = 1 ... 7), theta1 at t1, linear in time between (hand values)."""
     law = LAWS["closed-loop-tabulated"]
     config = with_law(load_config(), "closed-loop-tabulated")
-    t0 = config.mission.vertical_rise_s  # 10 s
-    design = np.array([[150.0, 60.0, 40.0, 32.0, 27.0]])
+    t0 = config.mission.vertical_rise_s  # 10 s: nodes 17.5 s apart
+    design = np.array([[150.0, 80.0, 70.0, 60.0, 50.0, 40.0, 35.0, 30.0, 27.0]])
     params = law.flight(design, config).parameters[0]
     state = np.zeros(peg.GS_SIZE)
-    for t, expected in ((t0, 90.0), (t0 + 17.5, 75.0), (45.0, 60.0), (80.0, 40.0),
-                        (97.5, 36.0), (115.0, 32.0), (150.0, 27.0)):
+    for t, expected in ((t0, 90.0), (t0 + 8.75, 85.0), (45.0, 70.0), (71.25, 55.0),
+                        (115.0, 35.0), (141.25, 28.5), (150.0, 27.0)):
         got = kernel.pitch_angle_rad(kernel.CLOSED_LOOP, params, state, t) / D2R
         assert got == pytest.approx(expected, abs=1e-12), t
     events = law.flight(design, config).pitch_events_s[0]
-    assert set(np.round(events, 9)) >= {45.0, 80.0, 115.0}  # steps end on the kinks
+    assert set(np.round(events, 9)) >= {27.5, 45.0, 62.5, 80.0, 97.5, 115.0, 132.5}
 
 
 def test_tabulated_first_arc_flies_and_checks_its_nodes():
     config = with_law(load_config(), "closed-loop-tabulated")
-    result = simulate(config, [[153.55, 62.01, 38.25, 33.27, 27.87]])
+    result = simulate(config, [TABULATED_OPTIMUM])
     assert result.status == ["ok"]
-    assert result.mass_kg[0] > 158_500.0  # benchmarks/paper_tabulated_study.toml: 158 590 kg
-    with pytest.raises(DesignError, match="theta_q2_deg = 95"):
-        LAWS["closed-loop-tabulated"].flight([[150.0, 60.0, 95.0, 30.0, 27.0]], config)
+    assert result.mass_kg[0] > 158_600.0  # benchmarks/paper_tabulated_study.toml: 158 65x kg
+    with pytest.raises(DesignError, match="theta_n2_deg = 95"):
+        LAWS["closed-loop-tabulated"].flight(
+            [[150.0, 80.0, 95.0, 60.0, 50.0, 40.0, 35.0, 30.0, 27.0]], config)
+
+
+def test_tabulated_optimum_inside_the_load_envelope():
+    """Issue 17's must-show: with the tabulated first arc, guidance delivers at least
+    158 650 kg on the paper's target inside the eq. (2) closed-loop optimum's load envelope
+    (q <= 43.8 kPa, q |alpha| <= 183 kPa deg), every command within the 2 deg/s rate limit
+    (the benchmark's configuration). The design is the study's optimum to 16 digits: the q
+    bound is active (43.7999 kPa), so rounded nodes could cross it."""
+    config = load_config(Path(__file__).parents[1] / "benchmarks" / "paper_tabulated.toml")
+    result = simulate(config, [TABULATED_OPTIMUM])
+    assert result.status == ["ok"]
+    assert result.mass_kg[0] >= 158_650.0
+    assert result.loads.max_dynamic_pressure_pa[0] <= 43.8e3
+    assert result.loads.max_q_alpha_kpa_deg[0] <= 183.0
+    assert result.loads.max_attitude_rate_dps[0] <= 2.0 * (1 + 1e-9)
 
 
 def test_a_law_needs_a_kernel_code_of_its_own():

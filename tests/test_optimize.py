@@ -343,3 +343,34 @@ def test_load_limits_constrain_the_optimum(config):
     assert free["loads"]["max_dynamic_pressure_kpa"] > 42.0
     assert held["feasible"] and held["loads"]["max_dynamic_pressure_kpa"] <= 42.0
     assert held["objective"] > free["objective"]  # -m_f: the limit costs mass
+
+
+def test_pattern_search_finds_a_constrained_minimum_and_repeats():
+    """optimize/pattern.py on an analytic case: minimise f = (x - 3)^2 + (y + 1)^2 on
+    [-5, 5]^2. Unconstrained the minimum (3, -1) is found to the smallest step (1e-5 of the
+    range: 1e-4). Subject to x + y <= 1 (feasibility first, as the polish ranks) the optimum
+    is (2.5, -1.5), f = 0.5; a coordinate search stalls on an active constraint once the
+    descent cone is narrower than its directions reach (a known limit of generating set
+    search), here within 0.02 of it and 0.1 % of f, always feasible. The same seed gives the
+    same path, and the budget holds."""
+    from robust_ascent.optimize.pattern import pattern_search
+
+    def ranker(constrained):
+        def rank(x):
+            violation = (np.maximum(x[:, 0] + x[:, 1] - 1.0, 0.0) if constrained
+                         else np.zeros(len(x)))
+            f = (x[:, 0] - 3.0) ** 2 + (x[:, 1] + 1.0) ** 2
+            return list(zip(violation.tolist(), f.tolist(), strict=True))
+        return rank
+
+    lower, upper, start = np.full(2, -5.0), np.full(2, 5.0), np.array([-4.0, 4.0])
+    free = pattern_search(ranker(False), start, lower, upper, seed=3, max_evaluations=20_000)
+    assert free.improved and free.design == pytest.approx([3.0, -1.0], abs=1e-4)
+    found = pattern_search(ranker(True), start, lower, upper, seed=3, max_evaluations=20_000)
+    x, y = found.design
+    assert x + y <= 1.0 and (x - 3.0) ** 2 + (y + 1.0) ** 2 <= 0.5 * 1.001
+    assert found.design == pytest.approx([2.5, -1.5], abs=0.02)
+    again = pattern_search(ranker(True), start, lower, upper, seed=3, max_evaluations=20_000)
+    assert np.array_equal(found.design, again.design)
+    short = pattern_search(ranker(True), start, lower, upper, seed=3, max_evaluations=50)
+    assert short.evaluations <= 50

@@ -300,9 +300,12 @@ def test_resume_of_a_finished_run_says_so(tmp_path, capsys):
     assert "had already finished" in capsys.readouterr().err
 
 
-def test_without_out_the_user_is_told_nothing_was_saved(capsys):
+def test_without_out_the_user_is_told_nothing_was_saved(tmp_path, capsys):
     assert main(TINY_OPTIMIZE) == 0
     assert "nothing was saved: give --out DIR" in capsys.readouterr().err
+    assert main([*TINY_OPTIMIZE, "--out", str(tmp_path / "run")]) == 0
+    err = capsys.readouterr().err
+    assert "wrote" in err and "nothing was saved" not in err  # it was, and said so
 
 
 def test_penalty_history_reports_true_feasibility(tmp_path, capsys):

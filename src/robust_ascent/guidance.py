@@ -447,32 +447,39 @@ class ClosedLoop(GuidanceLaw):
         return out
 
 
-_ARC_FRACTIONS = (0.25, 0.5, 0.75)
+_ARC_NODES = 7
+_ARC_FRACTIONS = tuple(k / (_ARC_NODES + 1) for k in range(1, _ARC_NODES + 1))
+# (lower, upper) pitch of each node, deg: wide around eq. (2)'s arcs and the tabulated optimum
+_ARC_BOUNDS_DEG = ((50.0, 90.0), (45.0, 85.0), (35.0, 80.0), (30.0, 70.0), (25.0, 60.0),
+                   (20.0, 55.0), (15.0, 50.0))
+_BASIC_THETA1_DEG = 25.4  # the eq. (2) arc (t1 free) that the node defaults lie on
+
+
+def _arc_node(k: int) -> DesignVariable:
+    f = _ARC_FRACTIONS[k]
+    default = (90.0 - _BASIC_THETA1_DEG) * (1.0 - f) ** 2 + _BASIC_THETA1_DEG
+    return DesignVariable(f"theta_n{k + 1}_deg", "deg", *_ARC_BOUNDS_DEG[k],
+                          f"pitch at t0 + {k + 1} (t1 - t0) / {_ARC_NODES + 1}",
+                          default=round(default, 2))
 
 
 @registered
 class ClosedLoopTabulated(ClosedLoop):
-    """``closed-loop`` with a tabulated first arc: the pitch at a quarter, half and three
-    quarters of [t0, t1] and at t1 are design variables, linear in time between them (and from
-    90 deg at t0); design [t1_s, theta_q1_deg, theta_q2_deg, theta_q3_deg, theta1_deg]. The
-    defaults are eq. (2)'s arc of the mission's basic t1 and theta1 at those times."""
+    """``closed-loop`` with a tabulated first arc: the pitch at seven equally spaced times
+    of [t0, t1] (k/8 of it) and at t1 are design variables, linear in time between them (and
+    from 90 deg at t0); design [t1_s, theta_n1_deg ... theta_n7_deg, theta1_deg]. The
+    defaults lie on an eq. (2) arc (theta1 25.4 deg)."""
 
     name = "closed-loop-tabulated"
     variables: tuple[DesignVariable, ...] = (
-        _T1,
-        DesignVariable("theta_q1_deg", "deg", 50.0, 90.0,
-                       "pitch at t0 + (t1 - t0) / 4", default=61.74),
-        DesignVariable("theta_q2_deg", "deg", 30.0, 80.0,
-                       "pitch at t0 + (t1 - t0) / 2", default=41.51),
-        DesignVariable("theta_q3_deg", "deg", 20.0, 60.0,
-                       "pitch at t0 + 3 (t1 - t0) / 4", default=29.37),
+        _T1, *(_arc_node(k) for k in range(_ARC_NODES)),
         DesignVariable("theta1_deg", "deg", 15.0, 40.0, "pitch at t1"))
-    summary = ("a tabulated first arc (pitch at 1/4, 1/2, 3/4 of it and at t1), then "
+    summary = ("a tabulated first arc (pitch at seven times of it and at t1), then "
                "PEG-family explicit guidance with cut-off on target")
 
     def rules(self, designs: np.ndarray, config: Any) -> list[tuple[np.ndarray, str, str]]:
         nodes = [(designs[:, j], name) for j, name in enumerate(self.design_names)
-                 if name.startswith("theta_q")]
+                 if name.startswith("theta_n")]
         return [*super().rules(designs, config),
                 *(((value < 0) | (value > 90), name, "must be within 0-90 deg")
                   for value, name in nodes)]
@@ -481,7 +488,7 @@ class ClosedLoopTabulated(ClosedLoop):
         p = super()._parameters(designs, config)
         p[:, peg.CL_ARC_NODES] = len(_ARC_FRACTIONS)
         p[:, peg.CL_ARC_PITCH:peg.CL_ARC_PITCH + len(_ARC_FRACTIONS)] = np.radians(
-            designs[:, 1:4])
+            designs[:, 1:1 + _ARC_NODES])
         return p
 
     def _pitch_events_s(self, designs: np.ndarray, config: Any) -> np.ndarray:

@@ -106,7 +106,7 @@ def cmd_optimize(args: argparse.Namespace) -> int:
     if result.extra.get("finished_before_resume"):  # after the files: an error is one line
         print(f"the run in {args.resume} had already finished: its result is shown again",
               file=sys.stderr)
-    elif not result.interrupted:
+    elif out is None and not result.interrupted:
         print("nothing was saved: give --out DIR to keep the result, figures and a checkpoint "
               "to resume from", file=sys.stderr)
     if args.json:

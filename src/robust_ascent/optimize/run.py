@@ -15,7 +15,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from scipy.optimize import minimize
 
 from robust_ascent.config.models import Config
 from robust_ascent.errors import ConfigError
@@ -31,6 +30,7 @@ from robust_ascent.optimize.checkpoint import (
     replay,
     save_checkpoint,
 )
+from robust_ascent.optimize.pattern import pattern_search
 from robust_ascent.optimize.problems import (
     MISS_NAMES,
     MODES,
@@ -257,40 +257,37 @@ def design_record(evaluation: Evaluation, i: int, study: Study, mode: str,
     return record
 
 
-def _rank_key(evaluation: Evaluation, study: Study, mode: str) -> tuple[float, float]:
-    """Feasibility first: (summed positive violation, objective); penalty mode: (0, f)."""
-    f = float(evaluation.objectives(study, mode)[0, 0])
+def _rank_key(evaluation: Evaluation, study: Study, mode: str, row: int = 0
+              ) -> tuple[float, float]:
+    """Feasibility first: (summed positive violation, objective) of design ``row``; penalty
+    mode: (0, f)."""
+    f = float(evaluation.objectives(study, mode)[row, 0])
     if study.constraints.handling == "penalty":
         return (0.0, f)
-    return (float(np.sum(np.maximum(evaluation.violations(study)[0], 0.0))), f)
+    return (float(np.sum(np.maximum(evaluation.violations(study)[row], 0.0))), f)
 
 
 def _polish(result: OptimizationResult, evaluator: DesignEvaluator) -> None:
-    """Nelder-Mead from the GA's best design, on (violation, objective) folded into one
-    number, within the bounds; the polished design replaces the best only if it ranks better.
-    """
+    """A batched pattern search (optimize/pattern.py) from the GA's best design, ranking
+    (violation, objective) as the GA does, within the bounds; the polished design replaces
+    the best only if it ranks better."""
     study, mode, law = evaluator.study, evaluator.mode, evaluator.law
     lower, upper = study_bounds(study, law)
     start = np.array([result.best[name] for name in law.design_names])
-    calls = 0
 
-    def scalar(x: np.ndarray) -> float:
-        nonlocal calls
-        calls += 1
-        violation, f = _rank_key(evaluator.evaluate(np.clip(x, lower, upper)), study, mode)
-        return f + 1e3 * violation
+    def rank(designs: np.ndarray) -> list[tuple[float, float]]:
+        evaluation = evaluator.evaluate(designs)
+        return [_rank_key(evaluation, study, mode, row) for row in range(len(designs))]
 
-    found = minimize(scalar, start, method="Nelder-Mead",
-                     bounds=list(zip(lower, upper, strict=True)),
-                     options={"maxfev": 200, "xatol": 1e-3, "fatol": 1e-6})
-    x = np.clip(found.x, lower, upper)
-    before = _rank_key(evaluator.evaluate(start), study, mode)
-    after_eval = evaluator.evaluate(x)
-    after = _rank_key(after_eval, study, mode)
-    improved = after < before
-    result.polish = {"method": "Nelder-Mead", "evaluations": calls, "improved": improved,
+    found = pattern_search(rank, start, lower, upper, seed=study.seed,
+                           max_evaluations=study.algorithm.polish_evaluations)
+    calls = found.evaluations
+    after_eval = evaluator.evaluate(found.design)
+    improved = found.improved
+    result.polish = {"method": "pattern search", "evaluations": calls,
+                     "iterations": found.iterations, "improved": improved,
                      "start": law.design_dict(start)}
-    result.evaluations += calls + 2
+    result.evaluations += calls + 1
     result.trajectories = evaluator.trajectories
     if improved:
         result.best = design_record(after_eval, 0, study, mode, law)

@@ -109,6 +109,9 @@ class Algorithm(_Strict):
     crossover_probability: float = Field(0.8, ge=0, le=1)
     mutation_probability: float = Field(0.05, ge=0, le=1)
     bits_per_variable: int = Field(16, ge=4, le=30)
+    polish_evaluations: int = Field(
+        2000, ge=10, le=1_000_000, description="designs the polish after the run (--polish: a "
+        "batched pattern search) flies at most, each with the study's samples")
 
 
 class Study(_Strict):

@@ -72,7 +72,7 @@ CL_PERIGEE_ARGUMENT = 18  # argument of perigee from the target plane's ascendin
 CL_GRAVITY_INTEGRATED = 19  # 1: f_r = A + B t, gravity integrated apart (``_solve``)
 CL_ARC_NODES = 20  # interior nodes of a tabulated first arc (0: eq. 2's quadratic)
 CL_ARC_PITCH = 21  # their pitch, rad, at t0 + k (t1 - t0) / (nodes + 1), k = 1 ... nodes
-ARC_MAX_NODES = 3
+ARC_MAX_NODES = 7
 CL_SIZE = CL_ARC_PITCH + ARC_MAX_NODES
 
 # Per-trajectory guidance state, updated on the guidance cycle.
@@ -179,13 +179,31 @@ def commanded_direction_rad(t_s: float, gstate: np.ndarray) -> tuple[float, floa
     return pitch, yaw
 
 
+RAMP_FLOOR = 0.25
+"""Where the solution itself turns at most this much short of the rate limit, the ramp to it
+still moves at this fraction of the limit (the solution's own turning is not limited)."""
+
+
+@inline_kernel
+def _solution_pitch_rate(t_s: float, gstate: np.ndarray) -> float:
+    """|d theta / dt| of the last solution at t, rad/s: f_rdot / cos(theta)."""
+    f = gstate[GS_FR0] + gstate[GS_FRDOT] * (t_s - gstate[GS_T_CYCLE])
+    return abs(gstate[GS_FRDOT]) / math.sqrt(max(1.0 - f * f, 1e-12))
+
+
+@inline_kernel
+def _ramp_rate(limit: float, own: float) -> float:
+    """The ramp's rate, so that ramp and solution together turn within the limit."""
+    return max(limit - own, RAMP_FLOOR * limit)
+
+
 @inline_kernel
 def blend_direction(t_s: float, flown_pitch_rad: float, flown_yaw_rad: float,
                     params: np.ndarray, gstate: np.ndarray) -> None:
     """``blend`` out of plane: the step from the direction flown until now to the new
     solution's, in pitch and yaw (wrapped to +-180 deg), as one ramp whose length is the
     angle between the two directions (small-angle: sqrt(d_pitch^2 + cos^2(pitch) d_yaw^2))
-    over the rate limit."""
+    over the rate limit less the solution's own turning rate."""
     pitch, yaw = solution_direction_rad(t_s, gstate)
     d_pitch = flown_pitch_rad - pitch
     d_yaw = (flown_yaw_rad - yaw + math.pi) % (2.0 * math.pi) - math.pi
@@ -194,6 +212,10 @@ def blend_direction(t_s: float, flown_pitch_rad: float, flown_yaw_rad: float,
         gstate[GS_LARGEST_STEP] = max(gstate[GS_LARGEST_STEP], angle)
     rate = params[CL_RATE_LIMIT]
     if rate > 0.0 and angle > 0.0:
+        later_pitch, later_yaw = solution_direction_rad(t_s + 1.0, gstate)
+        own = math.sqrt((later_pitch - pitch) ** 2 + (math.cos(pitch) * (
+            (later_yaw - yaw + math.pi) % (2.0 * math.pi) - math.pi)) ** 2)  # rad/s
+        rate = _ramp_rate(rate, own)
         gstate[GS_BLEND_OFFSET] = d_pitch
         gstate[GS_YAW_OFFSET] = d_yaw
         gstate[GS_BLEND_END] = t_s + angle / rate
@@ -208,12 +230,18 @@ def blend(t_s: float, flown_rad: float, params: np.ndarray, gstate: np.ndarray) 
     """After a new solution at t: record the step from the pitch commanded until now
     (``flown_rad``, before any angle-of-attack limit) to the solution's, and with an
     attitude-rate limit (CL_RATE_LIMIT > 0) fly it as a ramp instead of a step: the offset
-    fades linearly to zero by t + |step| / rate, so the pitch moves at that rate plus the
-    solution's own."""
+    fades linearly to zero by t + |step| / rate; where the solution turns the same way, the
+    ramp's rate is the limit less the solution's own (``_ramp_rate``), so the two together
+    stay within the limit."""
     step = flown_rad - solution_pitch_rad(t_s, gstate)
     gstate[GS_LARGEST_STEP] = max(gstate[GS_LARGEST_STEP], abs(step))
     rate = params[CL_RATE_LIMIT]
     if rate > 0.0 and step != 0.0:
+        if (step > 0.0) != (gstate[GS_FRDOT] > 0.0):  # the ramp turns the way the solution does
+            # the solution's rate at the ramp's start and end: it changes along the ramp
+            ramp = _ramp_rate(rate, _solution_pitch_rate(t_s, gstate))
+            later = _solution_pitch_rate(t_s + abs(step) / ramp, gstate)
+            rate = min(ramp, _ramp_rate(rate, later))
         gstate[GS_BLEND_OFFSET] = step
         gstate[GS_BLEND_END] = t_s + abs(step) / rate
     else:
