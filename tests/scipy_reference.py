@@ -82,7 +82,7 @@ def fly_scipy(plan: FlightPlan, i: int, rtol: float = RTOL) -> tuple[np.ndarray,
                       math.inf, 0.0, math.inf)
             if closed_loop and not vertical:
                 if not before(t, gstate[peg.GS_NEXT]):
-                    steering = (*params, *gstate[:peg.GS_COMMAND_SIZE])
+                    steering = (*params[:peg.CL_STEERING_SIZE], *gstate[:peg.GS_COMMAND_SIZE])
                     accel = sensed_acceleration_mps2(t, tuple(state), rhs, steering, tables)
                     peg.update(t, tuple(state), params, gstate, accel, guide, planet)
                 te = min(tb, gstate[peg.GS_NEXT])
@@ -97,7 +97,8 @@ def fly_scipy(plan: FlightPlan, i: int, rtol: float = RTOL) -> tuple[np.ndarray,
                 found.append(_condition(Event.HOLD_RELEASE, hold, planet))
             if armed:
                 found.append(_condition(cut_kind, cut_value, planet))
-            steering = (*params, *gstate[:peg.GS_COMMAND_SIZE])  # physics.guidance.law_state
+            # physics.guidance.law_state: what the command reads of the row and of the state
+            steering = (*params[:peg.CL_STEERING_SIZE], *gstate[:peg.GS_COMMAND_SIZE])
             sol = solve_ivp(_rhs(rhs, steering, tables), (t, te), state, method="DOP853",
                             rtol=rtol, atol=ATOL, events=found)
             state = sol.y[:, -1].copy()

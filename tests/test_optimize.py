@@ -374,3 +374,24 @@ def test_pattern_search_finds_a_constrained_minimum_and_repeats():
     assert np.array_equal(found.design, again.design)
     short = pattern_search(ranker(True), start, lower, upper, seed=3, max_evaluations=50)
     assert short.evaluations <= 50
+
+
+def test_pattern_search_stops_on_ctrl_c_with_the_best_so_far():
+    """Ctrl-C (KeyboardInterrupt from the flights) ends the polish with the best design found
+    until then, marked interrupted, instead of losing the run's result."""
+    from robust_ascent.optimize.pattern import pattern_search
+
+    calls = 0
+
+    def rank(x):
+        nonlocal calls
+        calls += 1
+        if calls == 6:
+            raise KeyboardInterrupt
+        return [(0.0, float(v)) for v in (x[:, 0] - 3.0) ** 2 + x[:, 1] ** 2]
+
+    found = pattern_search(rank, np.array([0.0, 1.0]), np.full(2, -5.0), np.full(2, 5.0),
+                           seed=0, max_evaluations=10_000)
+    assert found.interrupted and found.improved
+    assert (found.design[0] - 3.0) ** 2 + found.design[1] ** 2 < 10.0  # better than the start
+    assert found.evaluations == 1 + 4 * 8  # the start and four batches of 8

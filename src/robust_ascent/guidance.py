@@ -409,11 +409,9 @@ class ClosedLoop(GuidanceLaw):
             p[:, peg.CL_NORMAL_X:peg.CL_NORMAL_Z + 1] = normal
             p[:, peg.CL_SIDEREAL_OFFSET] = config.sidereal_offset_rad
             if orbit.free_injection:
-                r_p, r_a = orbit.radii_m(config.earth.radius_m)
-                e = (r_a - r_p) / (r_a + r_p)
                 p[:, peg.CL_ORBIT] = 1.0
-                p[:, peg.CL_SEMI_LATUS] = 0.5 * (r_p + r_a) * (1.0 - e * e)
-                p[:, peg.CL_ECCENTRICITY] = e
+                p[:, peg.CL_SEMI_LATUS], p[:, peg.CL_ECCENTRICITY] = orbit.conic(
+                    config.earth.radius_m)
                 p[:, peg.CL_PERIGEE_ARGUMENT] = math.radians(orbit.argument_of_perigee_deg)
         return p
 
@@ -447,7 +445,7 @@ class ClosedLoop(GuidanceLaw):
         return out
 
 
-_ARC_NODES = 7
+_ARC_NODES = peg.ARC_MAX_NODES  # the kernel's table holds this many
 _ARC_FRACTIONS = tuple(k / (_ARC_NODES + 1) for k in range(1, _ARC_NODES + 1))
 # (lower, upper) pitch of each node, deg: wide around eq. (2)'s arcs and the tabulated optimum
 _ARC_BOUNDS_DEG = ((50.0, 90.0), (45.0, 85.0), (35.0, 80.0), (30.0, 70.0), (25.0, 60.0),
@@ -477,18 +475,19 @@ class ClosedLoopTabulated(ClosedLoop):
     summary = ("a tabulated first arc (pitch at seven times of it and at t1), then "
                "PEG-family explicit guidance with cut-off on target")
 
+    def _node_columns(self) -> list[int]:
+        return [j for j, name in enumerate(self.design_names) if name.startswith("theta_n")]
+
     def rules(self, designs: np.ndarray, config: Any) -> list[tuple[np.ndarray, str, str]]:
-        nodes = [(designs[:, j], name) for j, name in enumerate(self.design_names)
-                 if name.startswith("theta_n")]
         return [*super().rules(designs, config),
-                *(((value < 0) | (value > 90), name, "must be within 0-90 deg")
-                  for value, name in nodes)]
+                *(((designs[:, j] < 0) | (designs[:, j] > 90), self.design_names[j],
+                   "must be within 0-90 deg") for j in self._node_columns())]
 
     def _parameters(self, designs: np.ndarray, config: Any) -> np.ndarray:
         p = super()._parameters(designs, config)
         p[:, peg.CL_ARC_NODES] = len(_ARC_FRACTIONS)
         p[:, peg.CL_ARC_PITCH:peg.CL_ARC_PITCH + len(_ARC_FRACTIONS)] = np.radians(
-            designs[:, 1:1 + _ARC_NODES])
+            designs[:, self._node_columns()])
         return p
 
     def _pitch_events_s(self, designs: np.ndarray, config: Any) -> np.ndarray:

@@ -470,9 +470,8 @@ def _orbit_target_misses(config: Config, r_eci: np.ndarray, orbit: dict[str, np.
     if not target.free_injection:
         return None, plane
     assert target.argument_of_perigee_deg is not None
-    r_p, r_a = target.radii_m(config.earth.radius_m)
-    e = (r_a - r_p) / (r_a + r_p)
+    semi_latus, e = target.conic(config.earth.radius_m)
     anomaly = (argument_of_latitude_rad(r_eci, normal)
                - np.radians(target.argument_of_perigee_deg))
-    radius, speed, gamma = orbit_state_at(anomaly, 0.5 * (r_p + r_a) * (1.0 - e * e), e, mu)
+    radius, speed, gamma = orbit_state_at(anomaly, semi_latus, e, mu)
     return np.column_stack([radius - config.earth.radius_m, speed, np.degrees(gamma)]), plane

@@ -210,7 +210,9 @@ def build_parser() -> argparse.ArgumentParser:
     op.add_argument("--samples", type=int, help="uncertainty samples per design (study: 100)")
     op.add_argument("--seed", type=int, help="random seed (study: 0)")
     op.add_argument("--constraints", help="feasibility | penalty (study: feasibility)")
-    op.add_argument("--polish", action="store_true", help="Nelder-Mead from the best design")
+    op.add_argument("--polish", action="store_true",
+                    help="a batched pattern search from the best design (study: "
+                         "polish_evaluations)")
     op.add_argument("--json", action="store_true", help="print one JSON object")
     _add_out(op, "folder for checkpoints, result and figures")
     op.add_argument("--resume", type=out_folder, metavar="DIR", help="continue the run in DIR")

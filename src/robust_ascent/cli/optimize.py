@@ -113,6 +113,11 @@ def cmd_optimize(args: argparse.Namespace) -> int:
         print(json.dumps(result.as_json(), indent=2))
     else:
         _print_optimization(result)
+    polish = result.polish or {}
+    if polish.get("interrupted"):
+        print(f"polish interrupted after {polish['evaluations']} evaluations: the best design "
+              "so far shown", file=sys.stderr)
+        return 130
     if result.interrupted:
         where = f"; continue with --resume {out}" if out is not None else ""
         print(f"interrupted after generation {len(result.history)}: best so far shown{where}",

@@ -247,6 +247,13 @@ class OrbitTarget(_Strict):
         return (earth_radius_m + self.perigee_altitude_m,
                 earth_radius_m + self.apogee_altitude_m)
 
+    def conic(self, earth_radius_m: float) -> tuple[float, float]:
+        """(semi-latus rectum p, m; eccentricity e) of the orbit: e = (r_a - r_p) / (r_a + r_p),
+        p = a (1 - e^2)."""
+        r_p, r_a = self.radii_m(earth_radius_m)
+        e = (r_a - r_p) / (r_a + r_p)
+        return 0.5 * (r_p + r_a) * (1.0 - e * e), e
+
     @property
     def free_injection(self) -> bool:
         """Whether the injection point is free (an argument of perigee is given)."""

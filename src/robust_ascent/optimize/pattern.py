@@ -31,13 +31,15 @@ class PatternResult:
     evaluations: int
     iterations: int
     improved: bool
+    interrupted: bool = False  # Ctrl-C: the best design so far
 
 
 def pattern_search(rank: Callable[[np.ndarray], Sequence[tuple[float, float]]],
                    start: np.ndarray, lower: np.ndarray, upper: np.ndarray, *,
                    seed: int, max_evaluations: int) -> PatternResult:
     """Minimise the rank keys that ``rank`` gives each row of a batch of designs, from
-    ``start``, within [lower, upper], flying at most ``max_evaluations`` designs."""
+    ``start``, within [lower, upper], flying at most ``max_evaluations`` designs. Ctrl-C
+    ends it with the best design so far (``interrupted``)."""
     span = np.where(upper > lower, upper - lower, 1.0)
     x = np.clip(np.asarray(start, dtype=float), lower, upper)
     n = x.size
@@ -45,23 +47,26 @@ def pattern_search(rank: Callable[[np.ndarray], Sequence[tuple[float, float]]],
     best = rank(x[None, :])[0]
     evaluations, iterations, improved = 1, 0, False
     per_iteration = 4 * n
-    while evaluations + per_iteration <= max_evaluations:
-        step = INITIAL_STEP * span  # a restart from the best design, until one gains nothing
-        gained = False
-        while np.any(step > SMALLEST_STEP * span) and (
-                evaluations + per_iteration <= max_evaluations):
-            iterations += 1
-            axes = np.vstack([np.diag(step), -np.diag(step)])
-            random = rng.standard_normal((2 * n, n)) * step
-            trials = np.clip(x + np.vstack([axes, random]), lower, upper)
-            keys = rank(trials)
-            evaluations += len(trials)
-            k = min(range(len(keys)), key=keys.__getitem__)
-            if keys[k] < best:
-                x, best, improved, gained = trials[k], keys[k], True, True
-                step = np.minimum(2.0 * step, INITIAL_STEP * span)
-            else:
-                step = 0.5 * step
-        if not gained:
-            break
+    try:
+        while evaluations + per_iteration <= max_evaluations:
+            step = INITIAL_STEP * span  # a restart from the best design, until one gains nothing
+            gained = False
+            while np.any(step > SMALLEST_STEP * span) and (
+                    evaluations + per_iteration <= max_evaluations):
+                iterations += 1
+                axes = np.vstack([np.diag(step), -np.diag(step)])
+                random = rng.standard_normal((2 * n, n)) * step
+                trials = np.clip(x + np.vstack([axes, random]), lower, upper)
+                keys = rank(trials)
+                evaluations += len(trials)
+                k = min(range(len(keys)), key=keys.__getitem__)
+                if keys[k] < best:
+                    x, best, improved, gained = trials[k], keys[k], True, True
+                    step = np.minimum(2.0 * step, INITIAL_STEP * span)
+                else:
+                    step = 0.5 * step
+            if not gained:
+                break
+    except KeyboardInterrupt:
+        return PatternResult(x, evaluations, iterations, improved, interrupted=True)
     return PatternResult(x, evaluations, iterations, improved)

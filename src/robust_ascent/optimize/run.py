@@ -286,7 +286,7 @@ def _polish(result: OptimizationResult, evaluator: DesignEvaluator) -> None:
     improved = found.improved
     result.polish = {"method": "pattern search", "evaluations": calls,
                      "iterations": found.iterations, "improved": improved,
-                     "start": law.design_dict(start)}
+                     "interrupted": found.interrupted, "start": law.design_dict(start)}
     result.evaluations += calls + 1
     result.trajectories = evaluator.trajectories
     if improved:

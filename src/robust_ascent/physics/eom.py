@@ -24,7 +24,7 @@ from collections import namedtuple
 from robust_ascent.physics.aerodynamics import aero_coefficients_indexed, drag_lift_n
 from robust_ascent.physics.atmosphere import atmosphere
 from robust_ascent.physics.gravity import gravity_mps2
-from robust_ascent.physics.guidance import PARAMETER_SIZE, law_pitch_rad, steering_rad, yaws
+from robust_ascent.physics.guidance import STEERING_SIZE, law_pitch_rad, steering_rad, yaws
 from robust_ascent.physics.jit import inline_kernel, kernel
 from robust_ascent.physics.propulsion import thrust_n
 from robust_ascent.physics.state import (
@@ -88,7 +88,7 @@ def flown_alpha_rad(commanded_rad, q_pa, rhs):
 def _yawing(rhs, law_state):
     """Whether this evaluation flies a thrust with yaw (the in-plane laws never do: their
     arithmetic is that of eq. (1) as before)."""
-    return not rhs.vertical and yaws(rhs.law, law_state[PARAMETER_SIZE:])
+    return not rhs.vertical and yaws(rhs.law, law_state[STEERING_SIZE:])
 
 
 @inline_kernel
@@ -196,24 +196,21 @@ def sampled_attitude(t_s, s, rhs, law_state, tables):
     return theta, alpha, q, 0.0
 
 
-@kernel
-def derivatives_out_of_plane(t_s, s, rhs, law_state, tables):
-    """``derivatives`` for a thrust with yaw: eq. (1) with the lateral force F_l in the
-    heading equation, d(psi)/dt += F_l / (m V cos(gamma)) (Vinh, Busemann and Culp,
-    Hypersonic and Planetary Entry Flight Mechanics, 1980, ch. 2: the bank angle's
-    sin(mu) term, here the thrust's and lift's own lateral parts)."""
+@inline_kernel
+def _rates(s, rhs, env, along_n, normal_n, lateral_n, theta):
+    """Eq. (1) from the forces along V, normal to it in the vertical plane and lateral (N):
+    the 8-tuple of ``derivatives``. In the vertical rise only h, V and m change; while the
+    heading is held d(psi)/dt = 0 (physics.eom's module docstring). An in-plane thrust gives
+    lateral_n = 0, whose term is then exactly 0 (the bitwise in-plane equations)."""
     lat = s[LATITUDE]
-    h = s[ALTITUDE]
     v = s[SPEED]
     gamma = s[FLIGHT_PATH_ANGLE]
     psi = s[HEADING]
-    env = tables.env
     earth_radius = env[ENV_EARTH_RADIUS_M]
     omega = env[ENV_ROTATION_RATE_RADPS]
-    r = earth_radius + h
+    r = earth_radius + s[ALTITUDE]
     inv_r = 1.0 / r
     inv_m = 1.0 / s[MASS]
-    along, normal, lateral, theta = forces_out_of_plane(s, rhs, law_state, tables, t_s)
     g = gravity_mps2(r, env[ENV_SURFACE_GRAVITY_MPS2], earth_radius)
     sin_g = math.sin(gamma)
     cos_g = math.cos(gamma)
@@ -222,65 +219,8 @@ def derivatives_out_of_plane(t_s, s, rhs, law_state, tables):
     sin_p = math.sin(psi)
     cos_p = math.cos(psi)
     rw2 = r * omega * omega
-    dv = (along * inv_m - g * sin_g
-          + rw2 * cos_t * (cos_t * sin_g - sin_t * cos_g * sin_p))
-    dh = v * sin_g
-    dm = -rhs.mass_flow_kgps
-    inv_v = 1.0 / v
-    inv_cos_t = 1.0 / cos_t
-    horizontal = v * cos_g * inv_r
-    dgamma = ((normal * inv_m - g * cos_g) * inv_v + horizontal + 2.0 * omega * cos_t * cos_p
-              + rw2 * inv_v * cos_t * (cos_t * cos_g + sin_t * sin_g * sin_p))
-    if rhs.holding:
-        dpsi = 0.0
-    else:
-        inv_cos_g = 1.0 / cos_g
-        dpsi = (lateral * inv_m * inv_v * inv_cos_g
-                - horizontal * sin_t * inv_cos_t * cos_p
-                + 2.0 * omega * (cos_t * sin_g * inv_cos_g * sin_p - sin_t)
-                - rw2 * inv_v * inv_cos_g * cos_t * sin_t * cos_p)
-    dlon = horizontal * cos_p * inv_cos_t
-    dlat = horizontal * sin_p
-    return dlon, dlat, dh, dv, dgamma, dpsi, dm, theta
 
-
-@kernel
-def derivatives(t_s, s, rhs, law_state, tables):
-    """Time derivatives of the state s = (lambda, tau, h, V, gamma, psi, m) by eq. (1) at time
-    t_s, and the pitch theta(t) (eq. 2 or the law's): an 8-tuple, SI units and radians. ``rhs``
-    is the segment's Rhs, ``law_state`` the law's parameters and guidance state
-    (physics.guidance.law_state), ``tables`` the batch's physics.state.Tables."""
-    lat = s[LATITUDE]
-    h = s[ALTITUDE]
-    v = s[SPEED]
-    gamma = s[FLIGHT_PATH_ANGLE]
-    psi = s[HEADING]
-    if _yawing(rhs, law_state):
-        return derivatives_out_of_plane(t_s, s, rhs, law_state, tables)
-    env = tables.env
-    earth_radius = env[ENV_EARTH_RADIUS_M]
-    omega = env[ENV_ROTATION_RATE_RADPS]
-    r = earth_radius + h
-    inv_r = 1.0 / r
-    inv_m = 1.0 / s[MASS]
-    theta, alpha, _, pressure, density, sound = attitude(t_s, s, rhs, law_state, tables)
-    cd, cl = aero_coefficients_indexed(v / sound, alpha, tables.mach_grid, tables.mach_index,
-                                       tables.alpha_grid_deg, tables.alpha_index, tables.aero,
-                                       tables.mach_cubic)
-    thrust, drag, lift = forces_n(v, pressure, density, cd, cl, env[ENV_REFERENCE_AREA_M2], rhs)
-    g = gravity_mps2(r, env[ENV_SURFACE_GRAVITY_MPS2], earth_radius)
-
-    sin_g = math.sin(gamma)
-    cos_g = math.cos(gamma)
-    sin_t = math.sin(lat)
-    cos_t = math.cos(lat)
-    sin_p = math.sin(psi)
-    cos_p = math.cos(psi)
-    sin_a = math.sin(alpha)
-    cos_a = math.cos(alpha)
-    rw2 = r * omega * omega
-
-    dv = ((thrust * cos_a - drag) * inv_m - g * sin_g
+    dv = (along_n * inv_m - g * sin_g
           + rw2 * cos_t * (cos_t * sin_g - sin_t * cos_g * sin_p))
     dh = v * sin_g
     dm = -rhs.mass_flow_kgps
@@ -290,20 +230,49 @@ def derivatives(t_s, s, rhs, law_state, tables):
     inv_v = 1.0 / v
     inv_cos_t = 1.0 / cos_t
     horizontal = v * cos_g * inv_r  # V cos(gamma) / r
-    normal = thrust * sin_a + lift  # times cos(mu) = 1
-    dgamma = ((normal * inv_m - g * cos_g) * inv_v + horizontal + 2.0 * omega * cos_t * cos_p
+    dgamma = ((normal_n * inv_m - g * cos_g) * inv_v + horizontal + 2.0 * omega * cos_t * cos_p
               + rw2 * inv_v * cos_t * (cos_t * cos_g + sin_t * sin_g * sin_p))
     if rhs.holding:
         dpsi = 0.0
     else:
-        # the lift/thrust term carries sin(mu) = 0
         inv_cos_g = 1.0 / cos_g
-        dpsi = (-horizontal * sin_t * inv_cos_t * cos_p
+        dpsi = (lateral_n * inv_m * inv_v * inv_cos_g
+                - horizontal * sin_t * inv_cos_t * cos_p
                 + 2.0 * omega * (cos_t * sin_g * inv_cos_g * sin_p - sin_t)
                 - rw2 * inv_v * inv_cos_g * cos_t * sin_t * cos_p)
     dlon = horizontal * cos_p * inv_cos_t
     dlat = horizontal * sin_p
     return dlon, dlat, dh, dv, dgamma, dpsi, dm, theta
+
+
+@kernel
+def derivatives_out_of_plane(t_s, s, rhs, law_state, tables):
+    """``derivatives`` for a thrust with yaw: eq. (1) with the lateral force F_l in the
+    heading equation, d(psi)/dt += F_l / (m V cos(gamma)) (Vinh, Busemann and Culp,
+    Hypersonic and Planetary Entry Flight Mechanics, 1980, ch. 2: the bank angle's
+    sin(mu) term, here the thrust's and lift's own lateral parts)."""
+    along, normal, lateral, theta = forces_out_of_plane(s, rhs, law_state, tables, t_s)
+    return _rates(s, rhs, tables.env, along, normal, lateral, theta)
+
+
+@kernel
+def derivatives(t_s, s, rhs, law_state, tables):
+    """Time derivatives of the state s = (lambda, tau, h, V, gamma, psi, m) by eq. (1) at time
+    t_s, and the pitch theta(t) (eq. 2 or the law's): an 8-tuple, SI units and radians. ``rhs``
+    is the segment's Rhs, ``law_state`` the law's parameters and guidance state
+    (physics.guidance.law_state), ``tables`` the batch's physics.state.Tables."""
+    if _yawing(rhs, law_state):
+        return derivatives_out_of_plane(t_s, s, rhs, law_state, tables)
+    v = s[SPEED]
+    env = tables.env
+    theta, alpha, _, pressure, density, sound = attitude(t_s, s, rhs, law_state, tables)
+    cd, cl = aero_coefficients_indexed(v / sound, alpha, tables.mach_grid, tables.mach_index,
+                                       tables.alpha_grid_deg, tables.alpha_index, tables.aero,
+                                       tables.mach_cubic)
+    thrust, drag, lift = forces_n(v, pressure, density, cd, cl, env[ENV_REFERENCE_AREA_M2], rhs)
+    # in the plane of V: the normal force times cos(mu) = 1, no lateral one (sin(mu) = 0)
+    return _rates(s, rhs, env, thrust * math.cos(alpha) - drag,
+                  thrust * math.sin(alpha) + lift, 0.0, theta)
 
 
 @kernel

@@ -3,9 +3,9 @@
 A law is an integer code, a row of parameters and, for closed-loop laws, a row of guidance
 state that the integrator updates on the guidance cycle (physics/peg.py); ``params`` and
 ``gstate`` below may be arrays or tuples of floats. The flight hands them on joined, as one
-tuple (``law_state``: the row zero-padded to PARAMETER_SIZE, then the GS_SIZE state), which
-numba passes by value at little cost (the GS_COMMAND_SIZE leading entries of the state are
-all the command reads). The integrator calls
+tuple (``law_state``: the row's STEERING_SIZE leading entries, then the GS_COMMAND_SIZE
+leading entries of the state: all that the command reads), which numba passes by value at
+little cost. The integrator calls
 one dispatch function, ``pitch_angle_rad``, and never changes when a law is added: add a code,
 a branch here and a law class in robust_ascent.guidance (docs/extending.md).
 
@@ -38,6 +38,9 @@ CLOSED_LOOP_3D = 4
 
 PARAMETER_SIZE = peg.CL_SIZE
 """Width of the kernel's parameter rows (a law's row is zero-padded to it)."""
+STEERING_SIZE = peg.CL_STEERING_SIZE
+"""The leading entries of a row that the command reads at every evaluation (``law_state``);
+an open-loop law's whole row must fit in them."""
 
 HALF_PI = 0.5 * np.pi
 
@@ -130,7 +133,7 @@ def steering_rad(law_state: tuple, t_s: float, lon_rad: float, lat_rad: float,
     """(pitch above the local horizontal, azimuth of the thrust from east towards north) of
     the 3-D law at t, at a vehicle at (lon, lat): guidance's pitch and yaw, the yaw measured
     from the target plane's horizontal direction of motion there."""
-    params, command = law_state[:PARAMETER_SIZE], law_state[PARAMETER_SIZE:]
+    params, command = law_state[:STEERING_SIZE], law_state[STEERING_SIZE:]
     pitch, yaw = peg.commanded_direction_rad(t_s, command)  # type: ignore[arg-type]
     return pitch, peg.in_plane_azimuth_rad(t_s, lon_rad, lat_rad, params, omega_radps) + yaw
 
@@ -138,7 +141,7 @@ def steering_rad(law_state: tuple, t_s: float, lon_rad: float, lat_rad: float,
 @inline_kernel
 def first_cycle_s(law: int, params: np.ndarray) -> float:
     """Time of a guided law's first guidance cycle, s (inf for an open-loop law)."""
-    if law in (CLOSED_LOOP, CLOSED_LOOP_3D):
+    if runs_guidance_cycle(law):
         return params[peg.CL_HANDOVER]
     return math.inf
 
@@ -155,13 +158,12 @@ def guidance_cycle(law, t_s, s, params, gstate, accel_mps2, guide, planet):
     elif law == CLOSED_LOOP_3D:
         lon = s[state.LONGITUDE]
         lat = s[state.LATITUDE]
-        omega = planet.rotation_rate_radps
-        along = peg.in_plane_azimuth_rad(t_s, lon, lat, params, omega)
         if gstate[peg.GS_ACTIVE] != 0.0:
             pitch, yaw = peg.commanded_direction_rad(t_s, gstate)
         else:  # the first arc flies in the plane of the velocity
             pitch = closed_loop_pitch_rad(t_s, params, gstate)
-            yaw = s[state.HEADING] - along
+            yaw = s[state.HEADING] - peg.in_plane_azimuth_rad(t_s, lon, lat, params,
+                                                              planet.rotation_rate_radps)
         if peg.update(t_s, s, params, gstate, accel_mps2, guide, planet):
             peg.blend_direction(t_s, pitch, yaw, params, gstate)
 
@@ -170,7 +172,7 @@ def guidance_cycle(law, t_s, s, params, gstate, accel_mps2, guide, planet):
 def guided_cutoff_agrees(law, t_s, params, gstate) -> bool:
     """Whether a cut-off at t agrees with the guided law's own prediction of it (True for a
     law without one: its cut-off is the condition itself)."""
-    if law in (CLOSED_LOOP, CLOSED_LOOP_3D):
+    if runs_guidance_cycle(law):
         return peg.cutoff_agrees(t_s, params, gstate)
     return True
 
@@ -197,14 +199,14 @@ def pitch_angle_rad(law: int, params: np.ndarray, gstate: np.ndarray, t_s: float
 def law_pitch_rad(law: int, law_state: tuple, t_s: float) -> float:
     """``pitch_angle_rad`` of a law state: the parameter row and the guidance command's state
     joined in one tuple of floats (``law_state``), the form in which the flight hands them on."""
-    params, command = law_state[:PARAMETER_SIZE], law_state[PARAMETER_SIZE:]
+    params, command = law_state[:STEERING_SIZE], law_state[STEERING_SIZE:]
     return pitch_angle_rad(law, params, command, t_s)  # type: ignore[arg-type]
 
 
 @inline_kernel
 def law_state(params: np.ndarray, gstate: np.ndarray) -> tuple:
-    """The parameter row (PARAMETER_SIZE wide) and the state the guidance command reads
-    (the GS_COMMAND_SIZE leading entries of ``gstate``) as one tuple of floats."""
-    row: tuple = to_fixed_tuple(params, PARAMETER_SIZE)  # type: ignore[call-arg]
+    """What the steering command reads, as one tuple of floats: the STEERING_SIZE leading
+    entries of the parameter row and the GS_COMMAND_SIZE leading entries of ``gstate``."""
+    row: tuple = to_fixed_tuple(params[:STEERING_SIZE], STEERING_SIZE)  # type: ignore[call-arg]
     command: tuple = to_fixed_tuple(gstate[:GS_COMMAND_SIZE], GS_COMMAND_SIZE)
     return row + command

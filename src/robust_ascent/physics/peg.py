@@ -48,32 +48,35 @@ import numpy as np
 from robust_ascent.physics import state
 from robust_ascent.physics.jit import inline_kernel, kernel
 
-# Parameter row of the CLOSED_LOOP law (seconds, radians, metres, m/s).
+# Parameter row of the CLOSED_LOOP law (seconds, radians, metres, m/s). The steering command
+# reads the first CL_STEERING_SIZE entries at every evaluation of eq. (1), where they travel
+# by value (physics.guidance.law_state); the rest only the guidance cycle reads, from the row.
 CL_T0 = 0
 CL_T1 = 1
 CL_THETA1 = 2
-CL_HANDOVER = 3  # first guidance cycle (t1 + handover delay)
-CL_TARGET_RADIUS = 4  # r_T = R + h_T
-CL_TARGET_RADIAL_SPEED = 5  # v_T sin(gamma_T), inertial
-CL_TARGET_HORIZONTAL_SPEED = 6  # v_T cos(gamma_T), inertial
-CL_CYCLE = 7
-CL_FREEZE = 8
-CL_AGREEMENT = 9  # a cut-off counts as guided when within this of the predicted one, s
-CL_RATE_LIMIT = 10  # attitude rate at which a new command is blended in, rad/s (0: a step)
 # Out of plane (the CLOSED_LOOP_3D law of physics.guidance; zeros otherwise):
-CL_NORMAL_X = 11  # the target plane's unit normal (its angular momentum's direction), in
-CL_NORMAL_Y = 12  # the inertial frame whose x axis lies at right ascension 0
-CL_NORMAL_Z = 13
-CL_SIDEREAL_OFFSET = 14  # inertial longitude of a point = longitude + this + omega t, rad
-CL_ORBIT = 15  # 1: aim at an orbit (free injection point) with CL_SEMI_LATUS ...
-CL_SEMI_LATUS = 16  # p = a (1 - e^2), m
-CL_ECCENTRICITY = 17
-CL_PERIGEE_ARGUMENT = 18  # argument of perigee from the target plane's ascending node, rad
-CL_GRAVITY_INTEGRATED = 19  # 1: f_r = A + B t, gravity integrated apart (``_solve``)
-CL_ARC_NODES = 20  # interior nodes of a tabulated first arc (0: eq. 2's quadratic)
-CL_ARC_PITCH = 21  # their pitch, rad, at t0 + k (t1 - t0) / (nodes + 1), k = 1 ... nodes
+CL_NORMAL_X = 3  # the target plane's unit normal (its angular momentum's direction), in
+CL_NORMAL_Y = 4  # the inertial frame whose x axis lies at right ascension 0
+CL_NORMAL_Z = 5
+CL_SIDEREAL_OFFSET = 6  # inertial longitude of a point = longitude + this + omega t, rad
+CL_ARC_NODES = 7  # interior nodes of a tabulated first arc (0: eq. 2's quadratic)
+CL_ARC_PITCH = 8  # their pitch, rad, at t0 + k (t1 - t0) / (nodes + 1), k = 1 ... nodes
 ARC_MAX_NODES = 7
-CL_SIZE = CL_ARC_PITCH + ARC_MAX_NODES
+CL_STEERING_SIZE = CL_ARC_PITCH + ARC_MAX_NODES
+CL_HANDOVER = CL_STEERING_SIZE  # first guidance cycle (t1 + handover delay)
+CL_TARGET_RADIUS = CL_STEERING_SIZE + 1  # r_T = R + h_T
+CL_TARGET_RADIAL_SPEED = CL_STEERING_SIZE + 2  # v_T sin(gamma_T), inertial
+CL_TARGET_HORIZONTAL_SPEED = CL_STEERING_SIZE + 3  # v_T cos(gamma_T), inertial
+CL_CYCLE = CL_STEERING_SIZE + 4
+CL_FREEZE = CL_STEERING_SIZE + 5
+CL_AGREEMENT = CL_STEERING_SIZE + 6  # a cut-off counts as guided within this of the predicted
+CL_RATE_LIMIT = CL_STEERING_SIZE + 7  # rad/s at which a new command is blended in (0: a step)
+CL_ORBIT = CL_STEERING_SIZE + 8  # 1: aim at an orbit (free injection point) with CL_SEMI_LATUS
+CL_SEMI_LATUS = CL_STEERING_SIZE + 9  # p = a (1 - e^2), m
+CL_ECCENTRICITY = CL_STEERING_SIZE + 10
+CL_PERIGEE_ARGUMENT = CL_STEERING_SIZE + 11  # from the target plane's ascending node, rad
+CL_GRAVITY_INTEGRATED = CL_STEERING_SIZE + 12  # 1: f_r = A + B t, gravity apart (``_solve``)
+CL_SIZE = CL_STEERING_SIZE + 13
 
 # Per-trajectory guidance state, updated on the guidance cycle.
 GS_T_CYCLE = 0  # time of the last solution
@@ -424,7 +427,8 @@ def _solve(tgo, n, work, now, aim, mu, accel_now, plane, integrated):
 
 
 @kernel
-def _bracketed_tgo(t_s, lo, r_lo, hi, r_hi, accel_now, guide, now, aim, mu, plane, params):
+def _bracketed_tgo(t_s, lo, r_lo, hi, r_hi, accel_now, guide, now, aim, mu, plane,
+                   integrated):
     """The root of the angular-momentum residual R(T) between ``lo`` (R < 0) and ``hi``
     (R > 0) by the Illinois variant of regula falsi (Dowell and Jarratt, BIT 11, 1971): the
     secant through the bracket's ends uses R's true change with T, A and B's included,
@@ -444,8 +448,7 @@ def _bracketed_tgo(t_s, lo, r_lo, hi, r_hi, accel_now, guide, now, aim, mu, plan
         if n == 0:
             return np.nan, fr0, frdot, fc0, fcdot, False
         fr0, frdot, fc0, fcdot, residual, _ = _solve(tgo, n, guide.work, now, aim, mu,
-                                                     accel_now, plane,
-                                                     params[CL_GRAVITY_INTEGRATED] != 0.0)
+                                                     accel_now, plane, integrated)
         if not math.isfinite(residual):
             return np.nan, fr0, frdot, fc0, fcdot, False
         if residual > 0.0:
@@ -605,6 +608,7 @@ def update(t_s, s, params, gstate, accel_now, guide, planet):
     else:
         vh = math.sqrt(east * east + north * north)
     orbit = params[CL_ORBIT] != 0.0
+    integrated = params[CL_GRAVITY_INTEGRATED] != 0.0  # the radial model (``_solve``)
     now = Nav(r, vr, vh, r * vh)
     r_t = params[CL_TARGET_RADIUS]
     vh_t = params[CL_TARGET_HORIZONTAL_SPEED]
@@ -651,8 +655,7 @@ def update(t_s, s, params, gstate, accel_now, guide, planet):
             if n == 0 or not tgo > 0.0:
                 return False
             fr0, frdot, fc0, fcdot, residual, slope = _solve(
-                tgo, n, guide.work, now, aim, mu, accel_now, plane,
-                params[CL_GRAVITY_INTEGRATED] != 0.0)
+                tgo, n, guide.work, now, aim, mu, accel_now, plane, integrated)
             if residual < 0.0 and (lo < 0.0 or tgo > lo):
                 lo, r_lo = tgo, residual
             elif residual > 0.0 and (hi < 0.0 or tgo < hi):
@@ -668,7 +671,7 @@ def update(t_s, s, params, gstate, accel_now, guide, planet):
             # Newton cycled (its slope leaves out how A and B change with T): close the bracket
             found, f0, fdot, c0, cdot, closed = _bracketed_tgo(t_s, lo, r_lo, hi, r_hi,
                                                                accel_now, guide, now, aim, mu,
-                                                               plane, params)
+                                                               plane, integrated)
             if closed and math.isfinite(f0) and math.isfinite(fdot):
                 tgo, fr0, frdot, fc0, fcdot, converged = found, f0, fdot, c0, cdot, True
         if not math.isfinite(tgo):

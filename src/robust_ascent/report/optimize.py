@@ -60,7 +60,7 @@ def _plot_convergence(result: OptimizationResult, path: Path) -> None:
     """Best objective and smallest constraint violation per generation; each panel says
     what it shows in its own title, and the log axis reads in plain numbers."""
     plt = pyplot()
-    from matplotlib.ticker import FuncFormatter  # deferred: as pyplot is
+    from matplotlib.ticker import FuncFormatter, NullFormatter  # deferred: as pyplot is
 
     generations = [r["generation"] for r in result.history]
     fig, (ax, bottom) = plt.subplots(2, 1, figsize=(7, 6), sharex=True, layout="constrained")
@@ -78,7 +78,9 @@ def _plot_convergence(result: OptimizationResult, path: Path) -> None:
     bottom.semilogy(generations, violation, "o-", ms=3, color="C3")
     plain = FuncFormatter(lambda value, _: f"{value:g}")  # '46', not '4.6x10^1'
     bottom.yaxis.set_major_formatter(plain)
-    bottom.yaxis.set_minor_formatter(plain)
+    # minor ticks get labels only within two decades: over more they overlap into a smear
+    bottom.yaxis.set_minor_formatter(plain if max(violation) <= 100 * min(violation)
+                                     else NullFormatter())
     bottom.set_ylabel("smallest violation")
     bottom.set_title("smallest constraint violation (0 = feasible, drawn at 1e-6)", fontsize=10)
     bottom.set_xlabel("generation")
