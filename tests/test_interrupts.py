@@ -183,3 +183,35 @@ def test_more_ctrl_c_while_it_stops_or_exits_change_nothing() -> None:
     code, lines = run.wait(STOP_WITHIN_S)
     assert code == 130, lines
     assert lines[1:] == ["interrupted"], lines
+
+
+def test_ctrl_c_inside_a_finalizer_is_taken_again_outside_it(monkeypatch) -> None:
+    """A KeyboardInterrupt raised inside a ``__del__`` is printed and dropped by Python (seen
+    once with dask's futures: the run went on after Ctrl-C). There the handler raises
+    nothing and sends the Ctrl-C again, which then stops the command as usual."""
+    from robust_ascent import entry
+
+    monkeypatch.setattr(entry, "_stopping", False)
+    again = threading.Event()
+    previous = signal.signal(signal.SIGINT, lambda *_: again.set())
+    raised: list[bool] = []
+
+    class Collected:
+        def __del__(self) -> None:
+            try:
+                entry._stop_command(signal.SIGINT, sys._getframe())
+                raised.append(False)
+            except KeyboardInterrupt:
+                raised.append(True)
+
+    try:
+        Collected()  # collected at once: its __del__ runs here
+        deadline = time.monotonic() + 30.0
+        while not again.is_set() and time.monotonic() < deadline:
+            time.sleep(0.01)  # the re-sent signal runs the handler between these
+        assert raised == [False] and again.is_set()
+        assert not entry._stopping  # the re-sent Ctrl-C is the one that stops
+        with pytest.raises(KeyboardInterrupt):  # outside a finalizer: the usual stop
+            entry._stop_command(signal.SIGINT, sys._getframe())
+    finally:
+        signal.signal(signal.SIGINT, previous)

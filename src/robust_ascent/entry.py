@@ -19,9 +19,11 @@ enum costs 10 ms), so that it takes effect within a millisecond of the interpret
 from __future__ import annotations
 
 import _signal as signal  # the interpreter's own, loaded already (signal loads enum: 10 ms)
+import _thread
 import atexit
 import os
 import sys
+import time
 
 TYPE_CHECKING = False  # typing.TYPE_CHECKING without loading typing (mypy reads the name)
 if TYPE_CHECKING:
@@ -55,10 +57,32 @@ def _exit_now(signum: int = 0, frame: FrameType | None = None) -> NoReturn:
     os._exit(EXIT_INTERRUPTED)
 
 
+def _in_finalizer(frame: FrameType | None) -> bool:
+    """Whether the interrupted code runs inside a ``__del__``, where an exception is printed
+    ("Exception ignored in") and dropped: a library's object collected mid-run (dask's
+    futures are)."""
+    while frame is not None:
+        if frame.f_code.co_name == "__del__":
+            return True
+        frame = frame.f_back
+    return False
+
+
+def _interrupt_later(delay_s: float) -> None:
+    """Send this process a Ctrl-C after ``delay_s`` (from a thread of its own)."""
+    time.sleep(delay_s)
+    os.kill(os.getpid(), signal.SIGINT)
+
+
 def _stop_command(signum: int, frame: FrameType | None) -> None:
-    """Ctrl-C while a command runs: the first stops it; more are ignored while it stops."""
+    """Ctrl-C while a command runs: the first stops it; more are ignored while it stops.
+    Caught inside a finalizer, the KeyboardInterrupt would be lost and the run go on: the
+    Ctrl-C is then taken again 50 ms later, from a timer, outside it."""
     global _stopping
     if _stopping:
+        return
+    if _in_finalizer(frame):
+        _thread.start_new_thread(_interrupt_later, (0.05,))
         return
     _stopping = True
     raise KeyboardInterrupt
