@@ -30,23 +30,26 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("robust_ascent.plan",),
     ("robust_ascent.simulate",),
     ("robust_ascent.reference", "robust_ascent.uncertainty"),
-    ("robust_ascent.optimize",),
+    ("robust_ascent.optimize", "robust_ascent.optimal"),
     ("robust_ascent.studies",),
     ("robust_ascent.report",),
     ("robust_ascent.cli", "robust_ascent.entry", "robust_ascent.__main__"),
     ("robust_ascent",),  # the package's face: load_config, simulate
 )
 """Bottom to top; a module belongs to the layer of the longest prefix that names it."""
-DEFERRED = ("matplotlib", "dask", "distributed", "SALib")
+DEFERRED = ("matplotlib", "dask", "distributed", "SALib", "casadi")
 """Heavy optional libraries a function may import where it needs them, with a comment that
 starts "# deferred" and says why."""
 DEFERRED_WITHIN = {
     "robust_ascent.entry": ("robust_ascent.cli",),
     "robust_ascent": ("robust_ascent.config", "robust_ascent.simulate"),
+    "robust_ascent.cli.optimal": ("robust_ascent.optimal", "robust_ascent.report.optimal"),
 }
 """The package's own modules a function may defer, with a "# deferred" comment: the entry
-point loads the command only once it has taken Ctrl-C, and the package's face, which every
-command imports first, loads load_config and simulate on their first use (PEP 562)."""
+point loads the command only once it has taken Ctrl-C, the package's face, which every
+command imports first, loads load_config and simulate on their first use (PEP 562), and
+``ascent optimal`` loads the optimal-control modules (and with them CasADi, an optional
+extra) only when it runs."""
 PLATFORM_OPTIONAL = ("fcntl",)
 """Standard modules missing on some platforms: imported where their absence is handled (with
 any comment saying so)."""

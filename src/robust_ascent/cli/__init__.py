@@ -14,6 +14,7 @@ from typing import Any
 from robust_ascent import __version__
 from robust_ascent.cli.common import EXIT_USAGE, Parser, parse_design
 from robust_ascent.cli.montecarlo import RUN_FLAGS, cmd_montecarlo
+from robust_ascent.cli.optimal import cmd_optimal
 from robust_ascent.cli.optimize import cmd_optimize
 from robust_ascent.cli.reproduce import cmd_reproduce
 from robust_ascent.cli.sensitivity import cmd_sensitivity
@@ -67,6 +68,11 @@ DESCRIPTIONS = {
     "optimize": (
         "Find the design that maximises the final mass (deterministic), trades mass against "
         "dispersion or reliability (robust), or the Pareto front of both."),
+    "optimal": (
+        "The optimal ascent of the configured vehicle to its target by multi-phase direct "
+        "collocation (CasADi and IPOPT): the most final mass any guidance could reach, the "
+        "path limits of the [optimal] table (or these flags) held, or, for a target out of "
+        "reach, the largest speed the vehicle reaches. Needs the 'optimal' extra."),
     "reproduce": (
         "The paper's study end to end: basic design, deterministic and robust optima, Monte Carlo "
         "of each, the closed-loop extension, with a report (report.html) and run.toml to repeat "
@@ -218,6 +224,26 @@ def build_parser() -> argparse.ArgumentParser:
     op.add_argument("--resume", type=out_folder, metavar="DIR", help="continue the run in DIR")
     op.add_argument("--no-progress", action="store_true", help=NO_PROGRESS)
 
+    ot = commands.add_parser(
+        "optimal", help="the optimal ascent (direct collocation): the upper bound",
+        description=DESCRIPTIONS["optimal"])
+    ot.add_argument("--config", type=path_argument, help="vehicle/mission TOML")
+    ot.add_argument("--vehicle", help=f"packaged vehicle instead of --config: {VEHICLES}")
+    ot.add_argument("--max-alpha", type=float, metavar="DEG",
+                    help="angle of attack at most this (optimal.max_alpha_deg)")
+    ot.add_argument("--max-q", type=float, metavar="KPA",
+                    help="dynamic pressure at most this (optimal.max_dynamic_pressure_kpa)")
+    ot.add_argument("--max-q-alpha", type=float, metavar="KPA_DEG",
+                    help="q |alpha| at most this (optimal.max_q_alpha_kpa_deg)")
+    ot.add_argument("--max-axial", type=float, metavar="G",
+                    help="axial acceleration at most this (optimal.max_axial_g)")
+    ot.add_argument("--intervals", type=int, help="mesh intervals of the first mesh (40)")
+    ot.add_argument("--speed-frame", choices=("inertial", "relative"),
+                    help="the frame of the target speed (overrides the config's)")
+    ot.add_argument("--json", action="store_true", help="print one JSON object")
+    _add_out(ot, "folder for optimal.json, history.csv and a figure")
+    ot.add_argument("--no-progress", action="store_true", help="no mesh lines on stderr")
+
     rp = commands.add_parser(
         "reproduce", help="the paper's study end to end, with a report",
         description=DESCRIPTIONS["reproduce"])
@@ -252,8 +278,8 @@ def main(argv: list[str] | None = None) -> int:
         return EXIT_USAGE
     handlers: dict[str, Any] = {
         "config": cmd_config, "simulate": cmd_simulate, "montecarlo": cmd_montecarlo,
-        "optimize": cmd_optimize, "reproduce": cmd_reproduce, "sensitivity": cmd_sensitivity,
-        "study": cmd_study}
+        "optimize": cmd_optimize, "optimal": cmd_optimal, "reproduce": cmd_reproduce,
+        "sensitivity": cmd_sensitivity, "study": cmd_study}
     try:
         code = handlers[args.command](args)
     except ExecutionError as exc:

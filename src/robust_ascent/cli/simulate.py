@@ -41,7 +41,8 @@ def cmd_config(args: argparse.Namespace) -> None:
 
 
 STUDY_TABLES = {"bounds", "constraints", "robust", "algorithm", "mass_statistic", "seed"}
-CONFIG_TABLES = {"vehicle", "mission", "earth", "numerics", "uncertainty", "guidance", "base"}
+CONFIG_TABLES = {"vehicle", "mission", "earth", "numerics", "uncertainty", "guidance", "base",
+                 "attitude", "optimal"}
 
 
 def _looks_like_study(file: Path) -> bool:

@@ -497,6 +497,29 @@ class Attitude(_Strict):
         return self
 
 
+class OptimalControl(_Strict):
+    """How ``ascent optimal`` transcribes and solves the optimal ascent (docs/model.md,
+    "Optimal control"): its path limits (each off when left out) and its mesh."""
+
+    vertical_rise: bool = Field(
+        True, description="rise along the local vertical for mission.vertical_rise_s first; "
+        "false: the thrust axis is free from lift-off (the Delta III benchmark)")
+    max_alpha_deg: float | None = Field(
+        None, gt=0, le=90, description="deg: angle of attack at most this after the rise")
+    max_dynamic_pressure_kpa: float | None = Field(
+        None, gt=0, le=1e4, description="kPa: dynamic pressure at most this")
+    max_q_alpha_kpa_deg: float | None = Field(
+        None, gt=0, le=1e5, description="kPa deg: q |angle of attack| at most this")
+    max_axial_g: float | None = Field(
+        None, gt=0, le=100, description="g: sensed acceleration along the axis at most this")
+    intervals: int = Field(40, ge=4, le=5000, description="mesh intervals of the first mesh")
+    mass_tolerance_kg: float = Field(
+        1.0, gt=0, le=1e4, description="kg: the mesh doubles until the final mass moves by "
+        "less than this")
+    max_refinements: int = Field(4, ge=0, le=8, description="mesh doublings at most")
+    time_limit_s: float = Field(120.0, gt=0, le=86400, description="s: IPOPT's limit per mesh")
+
+
 class Config(_Strict):
     """A whole run configuration: the vehicle, its mission, the Earth model and numerics."""
 
@@ -507,6 +530,7 @@ class Config(_Strict):
     earth: Earth = Earth()
     numerics: Numerics = Numerics()
     uncertainty: Uncertainty = Field(default_factory=Uncertainty)
+    optimal: OptimalControl = OptimalControl()
 
     def toml_data(self) -> dict[str, Any]:
         """The configuration as TOML-ready data, without the settings that do not apply (the

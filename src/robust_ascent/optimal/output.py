@@ -1,0 +1,161 @@
+"""The optimum in report units: its time history, summary (JSON), CSV and figure.
+
+The collocation solution is inertial Cartesian (optimal.model); the history turns it into the
+quantities the other commands report: altitude, Earth-relative and inertial speed and
+flight-path angle, heading, longitude and latitude (Earth-fixed), and the attitude: pitch
+(the axis above the local horizontal), yaw (the axis's azimuth less the velocity's), angle of
+attack, q, q |alpha| and the axial acceleration, all at the collocation points.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from pathlib import Path
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from robust_ascent.optimal.solve import OptimalResult
+from robust_ascent.physics.orbit import orbit_elements
+
+ALPHA_MIN_Q_PA = 100.0
+"""The reported peak angle of attack is taken where q is at least this (at lift-off from rest
+the angle is undefined; the limit itself holds everywhere after the rise)."""
+HISTORY_COLUMNS = (
+    "time_s", "phase", "altitude_m", "relative_speed_mps", "inertial_speed_mps",
+    "relative_flight_path_angle_deg", "inertial_flight_path_angle_deg", "heading_deg",
+    "longitude_deg", "latitude_deg", "mass_kg", "pitch_deg", "yaw_deg",
+    "angle_of_attack_deg", "dynamic_pressure_pa", "q_alpha_kpa_deg", "axial_acceleration_g")
+
+
+def history(result: OptimalResult) -> dict[str, np.ndarray]:
+    """The optimum's time history (``HISTORY_COLUMNS``) at its collocation points."""
+    tr = result.trajectory
+    model = result.model
+    t = tr["time_s"]
+    r = tr["position_m"]
+    v = tr["velocity_mps"]
+    u = tr["thrust_axis"]
+    omega = model.rotation_rate_radps
+    angle = result.launch_angle_rad + omega * t
+    # Earth-fixed position: the inertial one turned back by the Earth's rotation since lift-off
+    c, s = np.cos(angle), np.sin(angle)
+    x_e = c * r[:, 0] + s * r[:, 1]
+    y_e = -s * r[:, 0] + c * r[:, 1]
+    radius = np.linalg.norm(r, axis=1)
+    up = r / radius[:, None]
+    v_rel = v - np.stack([-omega * r[:, 1], omega * r[:, 0], np.zeros_like(t)], axis=1)
+    east_i = np.stack([-r[:, 1], r[:, 0], np.zeros_like(t)], axis=1)
+    east_i /= np.linalg.norm(east_i, axis=1)[:, None]
+    north_i = np.cross(up, east_i)
+
+    def frame_angles(vec: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(elevation above the horizontal, azimuth from east towards north), rad."""
+        norm = np.maximum(np.linalg.norm(vec, axis=1), 1e-12)
+        elevation = np.arcsin(np.clip(np.sum(vec * up, axis=1) / norm, -1.0, 1.0))
+        azimuth = np.arctan2(np.sum(vec * north_i, axis=1), np.sum(vec * east_i, axis=1))
+        return elevation, azimuth
+
+    gamma_rel, psi_rel = frame_angles(v_rel)
+    gamma_in, _ = frame_angles(v)
+    pitch, chi = frame_angles(u)
+    yaw = (chi - psi_rel + math.pi) % (2.0 * math.pi) - math.pi
+    loads = _loads(result, r, v, u, tr["phase"])
+    alpha_deg = np.degrees(loads[:, 2])
+    return {
+        "time_s": t, "phase": tr["phase"].astype(float),
+        "altitude_m": radius - model.earth_radius_m,
+        "relative_speed_mps": np.linalg.norm(v_rel, axis=1),
+        "inertial_speed_mps": np.linalg.norm(v, axis=1),
+        "relative_flight_path_angle_deg": np.degrees(gamma_rel),
+        "inertial_flight_path_angle_deg": np.degrees(gamma_in),
+        "heading_deg": (90.0 - np.degrees(psi_rel)) % 360.0,
+        "longitude_deg": np.degrees(np.arctan2(y_e, x_e)),
+        "latitude_deg": np.degrees(np.arcsin(np.clip(r[:, 2] / radius, -1.0, 1.0))),
+        "mass_kg": tr["mass_kg"], "pitch_deg": np.degrees(pitch), "yaw_deg": np.degrees(yaw),
+        "angle_of_attack_deg": alpha_deg, "dynamic_pressure_pa": loads[:, 1],
+        "q_alpha_kpa_deg": loads[:, 1] * alpha_deg / 1e3,
+        "axial_acceleration_g": loads[:, 3],
+    }
+
+
+def _loads(result: OptimalResult, r: np.ndarray, v: np.ndarray, u: np.ndarray,
+           phase: np.ndarray) -> np.ndarray:
+    """[cos alpha, q, alpha, axial g] at each point, by its phase's propulsion."""
+    out = np.zeros((r.shape[0], 4))
+    x = np.concatenate([r, v, result.trajectory["mass_kg"][:, None]], axis=1)
+    for k, p in enumerate(result.phase_plan.phases):
+        rows = np.flatnonzero(phase == k)
+        if rows.size == 0:
+            continue
+        _, loads = result.model.phase_functions(p.propulsion, p.vertical)
+        out[rows] = np.asarray(loads.map(rows.size)(ca.DM(x[rows].T), ca.DM(u[rows].T))).T
+    return out
+
+
+def summary(result: OptimalResult, config: Any, table: dict[str, np.ndarray] | None = None
+            ) -> dict[str, Any]:
+    """The JSON summary: objective, final state and orbit, constraint activity, solver."""
+    table = table if table is not None else history(result)
+    tr = result.trajectory
+    model = result.model
+    elements = orbit_elements(tr["position_m"][-1], tr["velocity_mps"][-1], model.mu_m3ps2,
+                              model.earth_radius_m)
+    limits = config.optimal
+    after_rise = table["phase"] >= 0
+    for k, phase in enumerate(result.phase_plan.phases):
+        if phase.vertical:
+            after_rise &= table["phase"] != k
+
+    def peak(column: str) -> dict[str, float]:
+        where = after_rise
+        if column == "angle_of_attack_deg":  # undefined at rest: where the air pushes
+            where = after_rise & (table["dynamic_pressure_pa"] >= ALPHA_MIN_Q_PA)
+        values = np.where(where, np.abs(table[column]), -np.inf)
+        i = int(np.argmax(values))
+        return {"value": float(values[i]), "time_s": float(table["time_s"][i])}
+
+    activity = {}
+    for name, column, limit in (
+            ("angle_of_attack_deg", "angle_of_attack_deg", limits.max_alpha_deg),
+            ("dynamic_pressure_kpa", "dynamic_pressure_pa", limits.max_dynamic_pressure_kpa),
+            ("q_alpha_kpa_deg", "q_alpha_kpa_deg", limits.max_q_alpha_kpa_deg),
+            ("axial_acceleration_g", "axial_acceleration_g", limits.max_axial_g)):
+        p = peak(column)
+        if column == "dynamic_pressure_pa":
+            p["value"] /= 1e3
+        entry: dict[str, Any] = {"max": p["value"], "at_time_s": p["time_s"], "limit": limit}
+        if limit is not None:
+            entry["active"] = bool(p["value"] >= limit * (1.0 - 1e-4))
+        activity[name] = entry
+    final = {k: float(table[k][-1]) for k in HISTORY_COLUMNS if k != "phase"}
+    orbit = {k: float(v) for k, v in elements.items()}
+    return {
+        "status": result.status,
+        "message": result.message,
+        "final_mass_kg": result.final_mass_kg,
+        "payload_capability_kg": result.payload_kg,
+        "final_time_s": result.final_time_s,
+        "staging_time_s": result.staging_time_s,
+        "reachable_speed_mps": result.reachable_speed_mps,
+        "final": final,
+        "orbit": orbit,
+        "constraints": activity,
+        "phases": [{"burning": list(p.burning), "vertical": p.vertical,
+                    "thrust_vac_n": p.propulsion.thrust_vac_n,
+                    "mass_flow_kgps": p.propulsion.mass_flow_kgps}
+                   for p in result.phase_plan.phases],
+        "mesh": [{"intervals": m.intervals, "final_mass_kg": m.final_mass_kg,
+                  "status": m.status, "iterations": m.iterations, "solve_s": m.solve_s,
+                  "build_s": m.build_s} for m in result.meshes],
+    }
+
+
+def write_history_csv(table: dict[str, np.ndarray], path: Path) -> None:
+    with path.open("w", newline="") as handle:
+        writer = csv.writer(handle)
+        writer.writerow(HISTORY_COLUMNS)
+        for i in range(table["time_s"].size):
+            writer.writerow([f"{table[c][i]:.10g}" for c in HISTORY_COLUMNS])

@@ -1,0 +1,385 @@
+"""The optimal ascent of a configured vehicle: guess, solve, refine the mesh, read the answer.
+
+``solve_optimal`` flies the configuration's guidance law once in the kernel for the initial
+guess, transcribes the phases (optimal.phases) by Radau collocation (optimal.transcription),
+solves with IPOPT, and doubles the mesh until the final mass moves by less than
+``OptimalSettings.mass_tolerance_kg``. A state target is solved in elastic form: the final speed
+may fall short of the target's by a slack that costs far more than it could buy, so the slack
+is zero wherever the target can be reached, and where it cannot the answer is the largest
+speed the vehicle reaches at the target's altitude and flight-path angle (``reachable``).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from robust_ascent.config.models import Config
+from robust_ascent.errors import ConfigError
+from robust_ascent.guidance import law_of
+from robust_ascent.optimal.model import SymbolicModel, inertial_from_earth_fixed
+from robust_ascent.optimal.phases import PhasePlan, phase_plan
+from robust_ascent.optimal.targets import target_of
+from robust_ascent.optimal.transcription import Collocation, PathLimits, Transcription
+from robust_ascent.optimal.watch import SettledWatch
+from robust_ascent.physics.orbit import local_frame
+from robust_ascent.plan import compile_plan
+from robust_ascent.simulate import fly
+
+ACCEPTABLE_TOLERANCE = 1e-5
+"""IPOPT's 'acceptable' level (scaled units), reached for ten iterations in a row, counts as
+converged: the tables are piecewise linear in altitude and alpha (the kernel's interpolants),
+and where the collocation points cross their nodes the gradient jumps, so the dual
+infeasibility can stall near 1e-6 with the objective settled to 1e-8."""
+SLACK_TOLERANCE_MPS = 1e-3
+"""A speed shortfall above this means the target is out of reach."""
+
+
+@dataclass(frozen=True)
+class OptimalSettings:
+    """How the optimal control is solved.
+
+    ``intervals``: mesh intervals of the first mesh, shared among the phases by their
+    durations (at least ``min_intervals`` each); ``degree``: the collocation polynomials'.
+    The mesh doubles until the final mass moves by less than ``mass_tolerance_kg``, at most
+    ``max_refinements`` times. ``limits``: the path constraints. ``max_iterations`` and
+    ``time_limit_s`` bound each IPOPT solve; ``tolerance`` is IPOPT's."""
+
+    intervals: int = 40
+    min_intervals: int = 2
+    degree: int = 3
+    mass_tolerance_kg: float = 1.0
+    max_refinements: int = 4
+    limits: PathLimits = field(default_factory=PathLimits)
+    max_iterations: int = 500
+    time_limit_s: float = 120.0
+    tolerance: float = 1e-8
+    smoothing: float = 1e-4
+    vertical_rise: bool = True
+    print_level: int = 0
+    """IPOPT's own output (0: none, 5: a line per iteration)."""
+
+    @classmethod
+    def of(cls, config: Config) -> OptimalSettings:
+        """The settings of a configuration's ``[optimal]`` table."""
+        o = config.optimal
+        degree = math.pi / 180.0
+        return cls(intervals=o.intervals, mass_tolerance_kg=o.mass_tolerance_kg,
+                   max_refinements=o.max_refinements, time_limit_s=o.time_limit_s,
+                   vertical_rise=o.vertical_rise,
+                   limits=PathLimits(
+                       alpha_max_rad=None if o.max_alpha_deg is None
+                       else o.max_alpha_deg * degree,
+                       q_max_pa=None if o.max_dynamic_pressure_kpa is None
+                       else o.max_dynamic_pressure_kpa * 1e3,
+                       q_alpha_max_parad=None if o.max_q_alpha_kpa_deg is None
+                       else o.max_q_alpha_kpa_deg * 1e3 / degree,
+                       axial_max_g=o.max_axial_g))
+
+
+@dataclass
+class MeshSolve:
+    """One mesh's solve: intervals per phase, the final mass, IPOPT's status and effort."""
+
+    intervals: list[int]
+    final_mass_kg: float
+    status: str
+    success: bool
+    iterations: int
+    solve_s: float
+    build_s: float
+
+
+@dataclass
+class OptimalResult:
+    """The optimum: its final mass, times, the solution on the finest mesh, every mesh's solve.
+
+    ``trajectory`` holds arrays over the collocation points of all phases, in time order:
+    time_s, position_m (n, 3) and velocity_mps (n, 3) inertial, mass_kg, thrust_axis (n, 3)
+    (the unit thrust direction, inertial), phase (index)."""
+
+    status: str  # "optimal", "unreachable" or "failed"
+    message: str
+    final_mass_kg: float
+    final_time_s: float
+    staging_time_s: float | None
+    reachable_speed_mps: float | None
+    trajectory: dict[str, np.ndarray]
+    meshes: list[MeshSolve]
+    phase_plan: PhasePlan
+    model: SymbolicModel
+    launch_angle_rad: float
+    payload_kg: float = 0.0
+    extras: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def ok(self) -> bool:
+        return self.status == "optimal"
+
+
+def launch_angle_rad(config: Config) -> float:
+    """The angle from the Earth-fixed to the inertial frame at lift-off, about z: the site's
+    right ascension less its longitude (0 without a right ascension: the frames agree)."""
+    mission = config.mission
+    if mission.launch_right_ascension_deg is None:
+        return 0.0
+    return math.radians(mission.launch_right_ascension_deg - mission.launch_longitude_deg)
+
+
+def _guess_flight(config: Config) -> tuple[dict[str, np.ndarray], float]:
+    """The kernel flight of the configured law and design, as inertial states and axes, and
+    its staging time t1 (NaN: the law has none)."""
+    law = law_of(config)
+    design = law.basic_design(config)[None, :]
+    plan = compile_plan(config, design)
+    result = fly(plan, config, history=True)
+    assert result.histories is not None
+    history = result.histories[0]
+    table = history.as_table()
+    omega = config.earth.rotation_rate_radps
+    angle = launch_angle_rad(config)
+    t = table["time_s"]
+    lon = np.radians(table["longitude_deg"])
+    lat = np.radians(table["latitude_deg"])
+    east, north, up = local_frame(lon, lat)
+    radius = config.earth.radius_m + table["altitude_m"]
+    gamma = np.radians(table["flight_path_angle_deg"])
+    psi = np.radians(90.0 - table["heading_deg"])
+    along = np.cos(psi)[:, None] * east + np.sin(psi)[:, None] * north
+    v_rel = table["speed_mps"][:, None] * (np.cos(gamma)[:, None] * along
+                                           + np.sin(gamma)[:, None] * up)
+    theta = np.radians(table["pitch_deg"])
+    chi = psi + np.radians(table["yaw_deg"])
+    axis_h = np.cos(chi)[:, None] * east + np.sin(chi)[:, None] * north
+    axis = np.cos(theta)[:, None] * axis_h + np.sin(theta)[:, None] * up
+    position = np.empty((t.size, 3))
+    velocity = np.empty((t.size, 3))
+    thrust_axis = np.empty((t.size, 3))
+    for i in range(t.size):
+        turn = angle + omega * t[i]
+        position[i], velocity[i] = inertial_from_earth_fixed(radius[i] * up[i], v_rel[i], turn,
+                                                             omega)
+        thrust_axis[i], _ = inertial_from_earth_fixed(axis[i], np.zeros(3), turn, 0.0)
+    t1 = (float(plan.designs[0, law.design_names.index("t1_s")])
+          if "t1_s" in law.design_names else float("nan"))
+    return ({"time_s": t, "position_m": position, "velocity_mps": velocity,
+             "mass_kg": table["mass_kg"], "thrust_axis": thrust_axis}, t1)
+
+
+def initial_state(config: Config) -> np.ndarray:
+    """(r, v, m) at lift-off, inertial: on the pad, at rest on the rotating Earth."""
+    mission = config.mission
+    lat = math.radians(mission.launch_latitude_deg)
+    lon = math.radians(mission.launch_longitude_deg)
+    radius = config.earth.radius_m + mission.launch_altitude_m
+    position = radius * np.array([math.cos(lat) * math.cos(lon), math.cos(lat) * math.sin(lon),
+                                  math.sin(lat)])
+    r, v = inertial_from_earth_fixed(position, np.zeros(3), launch_angle_rad(config),
+                                     config.earth.rotation_rate_radps)
+    el_mass = sum(e.gross_mass_kg for e in config.vehicle.elements)
+    return np.concatenate([r, v, [el_mass + config.vehicle.payload_mass_kg]])
+
+
+def _share(total: int, durations: np.ndarray, floor: int) -> list[int]:
+    """Intervals per phase in proportion to the phases' durations, at least ``floor``."""
+    raw = total * durations / durations.sum()
+    return [max(floor, round(x)) for x in raw]
+
+
+def _point_times(boundaries: np.ndarray, intervals: list[int], tau: np.ndarray
+                 ) -> list[np.ndarray]:
+    """Times of each phase's state points (interval starts and Radau points, then its end)."""
+    out = []
+    d = tau.size - 1
+    for k, n in enumerate(intervals):
+        start, end = boundaries[k], boundaries[k + 1]
+        local = np.concatenate([(i + tau[:d]) / n for i in range(n)] + [np.array([1.0])])
+        out.append(start + (end - start) * local)
+    return out
+
+
+def _interpolate(source_t: np.ndarray, values: np.ndarray, t: np.ndarray) -> np.ndarray:
+    return np.stack([np.interp(t, source_t, values[:, k]) for k in range(values.shape[1])],
+                    axis=1)
+
+
+def _initial_values(col: Collocation, tr: Transcription, guess: dict[str, np.ndarray],
+                    t1_s: float, tf_s: float) -> np.ndarray:
+    """The NLP's starting point from a flight (kernel or previous mesh), by time."""
+    s = col.scales
+    plan = col.plan
+    boundaries = plan.boundaries(t1_s, tf_s)
+    times = _point_times(boundaries, col.intervals, col.tau)
+    parts: list[np.ndarray] = []
+    if plan.t1_bounds_s is not None:
+        low, high = plan.t1_bounds_s
+        parts.append(np.array([min(max(t1_s, low), high) / s.time_s]))
+    parts.append(np.array([tf_s / s.time_s]))
+    if col.speed_slack:
+        parts.append(np.array([0.0]))
+    source_t = guess["time_s"]
+    state = np.concatenate([guess["position_m"], guess["velocity_mps"],
+                            guess["mass_kg"][:, None]], axis=1)
+    for k, t in enumerate(times):
+        # keep inside the phase, so a drop at a boundary is read on the right side of it
+        span = boundaries[k + 1] - boundaries[k]
+        inner = np.clip(t, boundaries[k] + 1e-6 * span, boundaries[k + 1] - 1e-6 * span)
+        x = _interpolate(source_t, state, inner) / s.state
+        x[:, 6] = np.clip(x[:, 6], plan.final_dry_mass_kg / s.mass_kg, 1.0)
+        u = _interpolate(source_t, guess["thrust_axis"], inner[1:])
+        u /= np.maximum(np.linalg.norm(u, axis=1), 1e-12)[:, None]
+        parts.append(x.T.ravel(order="F"))
+        parts.append(u.T.ravel(order="F"))
+    return np.concatenate(parts)
+
+
+def _read(col: Collocation, tr: Transcription, solution: np.ndarray
+          ) -> tuple[dict[str, np.ndarray], float | None, float, float]:
+    """The solution as a flight (``OptimalResult.trajectory``), t1, tf, speed slack (m/s)."""
+    s = col.scales
+    layout = tr.layout
+    f = ca.Function("read", [tr.nlp["x"]],
+                    [ca.vertcat(*([layout["t1"]] if layout["t1"] is not None else []),
+                                layout["tf"],
+                                *([layout["slack"]] if layout["slack"] is not None else []))]
+                    + [p["x"] for p in layout["phases"]] + [p["u"] for p in layout["phases"]])
+    out = f(solution)
+    head = np.asarray(out[0]).ravel()
+    t1 = float(head[0] * s.time_s) if layout["t1"] is not None else None
+    tf = float(head[1 if t1 is not None else 0] * s.time_s)
+    slack = float(head[-1] * s.speed_mps) if layout["slack"] is not None else 0.0
+    n_phase = len(layout["phases"])
+    xs = [np.asarray(out[1 + k]) for k in range(n_phase)]
+    us = [np.asarray(out[1 + n_phase + k]) for k in range(n_phase)]
+    boundaries = col.plan.boundaries(t1 if t1 is not None else col.plan.t1_guess_s, tf)
+    times = _point_times(boundaries, col.intervals, col.tau)
+    cols: dict[str, list[np.ndarray]] = {k: [] for k in
+                                         ("time_s", "state", "thrust_axis", "phase")}
+    for k in range(n_phase):
+        x = xs[k].T * s.state
+        u = us[k].T
+        vertical = col.plan.phases[k].vertical
+        if vertical:
+            u = x[1:, 0:3] / np.linalg.norm(x[1:, 0:3], axis=1)[:, None]
+        # a phase's first point is the last one's of the phase before, and takes its axis
+        # (the axis at lift-off: the first Radau point's)
+        u = np.vstack([cols["thrust_axis"][-1][-1:] if cols["thrust_axis"] else u[:1], u])
+        cols["time_s"].append(times[k])
+        cols["state"].append(x)
+        cols["thrust_axis"].append(u)
+        cols["phase"].append(np.full(times[k].size, k))
+    state = np.vstack(cols["state"])
+    trajectory = {"time_s": np.concatenate(cols["time_s"]), "position_m": state[:, 0:3],
+                  "velocity_mps": state[:, 3:6], "mass_kg": state[:, 6],
+                  "thrust_axis": np.vstack(cols["thrust_axis"]),
+                  "phase": np.concatenate(cols["phase"])}
+    return trajectory, t1, tf, slack
+
+
+def solve_optimal(config: Config, settings: OptimalSettings | None = None,
+                  progress: Callable[[str], None] | None = None) -> OptimalResult:
+    """The optimal ascent of the configured vehicle to its target (module docstring)."""
+    settings = settings or OptimalSettings.of(config)
+    say = progress or (lambda _message: None)
+    law = law_of(config)
+    guess, t1_guess = _guess_flight(config)
+    if not math.isfinite(t1_guess):
+        t1_guess = 0.5 * config.mission.vertical_rise_s
+    t1_bounds = (law.variables[law.design_names.index("t1_s")].lower,
+                 law.variables[law.design_names.index("t1_s")].upper) \
+        if "t1_s" in law.design_names else (0.0, math.inf)
+    plan = phase_plan(config, t1_guess, t1_bounds, settings.vertical_rise)
+    aero = compile_plan(config, law.basic_design(config)[None, :]).tables
+    model = SymbolicModel(aero)
+    target = target_of(config)
+    elastic = config.mission.target.orbit is None
+    tf_guess = float(min(guess["time_s"][-1], plan.max_final_time_s))
+    last_start = plan.boundaries(t1_guess, tf_guess)[-2]
+    if tf_guess <= last_start:
+        tf_guess = 0.5 * (last_start + plan.max_final_time_s)
+    x0_state = initial_state(config)
+    durations = np.diff(plan.boundaries(t1_guess, tf_guess))
+    intervals = _share(settings.intervals, durations, settings.min_intervals)
+    meshes: list[MeshSolve] = []
+    source = guess
+    t1, tf = t1_guess, tf_guess
+    best: tuple[Any, ...] | None = None
+    status, message = "failed", ""
+    for refinement in range(settings.max_refinements + 1):
+        started = time.perf_counter()
+        col = Collocation(model, plan, x0_state, target, settings.limits, intervals,
+                          settings.degree, speed_slack=elastic, smoothing=settings.smoothing)
+        tr = col.build()
+        watch = SettledWatch(tr.lower_x.size, tr.lower_g.size,
+                             (tr.lower_x, tr.upper_x, tr.lower_g, tr.upper_g))
+        solver = ca.nlpsol("optimal", "ipopt", tr.nlp, {
+            "print_time": False, "iteration_callback": watch,
+            "ipopt": {"print_level": settings.print_level, "max_iter": settings.max_iterations,
+                      "max_cpu_time": settings.time_limit_s, "tol": settings.tolerance,
+                      "acceptable_tol": ACCEPTABLE_TOLERANCE, "acceptable_iter": 10,
+                      "sb": "yes", "mu_strategy": "adaptive"}})
+        x_init = _initial_values(col, tr, source, t1, tf)
+        built = time.perf_counter()
+        answer = solver(x0=x_init, lbx=tr.lower_x, ubx=tr.upper_x, lbg=tr.lower_g,
+                        ubg=tr.upper_g)
+        stats = solver.stats()
+        solved = time.perf_counter()
+        solution = np.asarray(answer["x"]).ravel()
+        return_status = str(stats.get("return_status"))
+        if watch.settled and watch.best is not None:
+            solution = watch.best[1]
+            return_status = "Settled"
+        trajectory, t1_new, tf_new, slack = _read(col, tr, solution)
+        mass = float(trajectory["mass_kg"][-1])
+        success = bool(stats.get("success", False)) or return_status in (
+            "Solved_To_Acceptable_Level", "Settled")
+        meshes.append(MeshSolve(list(intervals), mass, return_status,
+                                success, int(stats.get("iter_count", 0)), solved - built,
+                                built - started))
+        say(f"mesh {refinement + 1}: {sum(intervals)} intervals, final mass {mass:.2f} kg, "
+            f"{return_status} after {stats.get('iter_count')} iterations "
+            f"({solved - started:.1f} s)")
+        if not success:
+            message = (f"IPOPT stopped with '{return_status}' on mesh "
+                       f"{refinement + 1}")
+            break
+        previous = best
+        best = (trajectory, t1_new, tf_new, slack, mass)
+        source = dict(trajectory)
+        t1 = t1_new if t1_new is not None else t1
+        tf = tf_new
+        if previous is not None and abs(mass - previous[4]) < settings.mass_tolerance_kg:
+            status = "optimal"
+            break
+        intervals = [2 * n for n in intervals]
+    else:
+        message = (f"the final mass still moved by more than {settings.mass_tolerance_kg:g} kg "
+                   f"after {settings.max_refinements} mesh refinements")
+    if best is None:
+        raise OptimalError(message + "; try more intervals, a closer initial guess "
+                             "(guidance.design), or looser path limits")
+    trajectory, t1_best, tf_best, slack, mass = best
+    reachable = None
+    if status == "optimal" and elastic and slack > SLACK_TOLERANCE_MPS:
+        status = "unreachable"
+        reachable = config.mission.target.speed_mps - slack
+        message = (f"the target speed is out of reach: at most {reachable:.1f} m/s at the "
+                   f"target's altitude and flight-path angle")
+    elif status == "optimal":
+        message = "converged"
+    return OptimalResult(status=status, message=message, final_mass_kg=mass,
+                         final_time_s=tf_best, staging_time_s=t1_best,
+                         reachable_speed_mps=reachable, trajectory=trajectory, meshes=meshes,
+                         phase_plan=plan, model=model, launch_angle_rad=launch_angle_rad(config),
+                         payload_kg=mass - plan.final_dry_mass_kg
+                         + config.vehicle.payload_mass_kg)
+
+
+class OptimalError(ConfigError):
+    """The optimal control did not converge: what failed and what to try."""

@@ -1,0 +1,35 @@
+"""The figure of an optimal ascent (``ascent optimal``): its time history against time."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from robust_ascent.report.pyplot import pyplot
+
+
+def plot_optimum(table: dict[str, np.ndarray], path: Path, title: str) -> None:
+    """Altitude, speed, pitch and yaw, angle of attack and q against time."""
+    plt = pyplot()
+    fig, axes = plt.subplots(2, 2, figsize=(10, 7), sharex=True)
+    t = table["time_s"]
+    axes[0, 0].plot(t, table["altitude_m"] / 1e3)
+    axes[0, 0].set_ylabel("altitude (km)")
+    axes[0, 1].plot(t, table["relative_speed_mps"], label="Earth-relative")
+    axes[0, 1].plot(t, table["inertial_speed_mps"], label="inertial")
+    axes[0, 1].set_ylabel("speed (m/s)")
+    axes[0, 1].legend()
+    axes[1, 0].plot(t, table["pitch_deg"], label="pitch")
+    axes[1, 0].plot(t, table["yaw_deg"], label="yaw")
+    axes[1, 0].plot(t, table["angle_of_attack_deg"], label="angle of attack")
+    axes[1, 0].set_ylabel("deg")
+    axes[1, 0].legend()
+    axes[1, 1].plot(t, table["dynamic_pressure_pa"] / 1e3)
+    axes[1, 1].set_ylabel("dynamic pressure (kPa)")
+    for ax in axes[1]:
+        ax.set_xlabel("time (s)")
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)

@@ -1,0 +1,129 @@
+"""The optimal ascent (optimal.solve, ``ascent optimal``): the published Delta III optimum,
+the paper's vehicle under an angle-of-attack limit, a target out of reach, and the command.
+
+Betts (Practical Methods for Optimal Control and Estimation Using Nonlinear Programming, 2nd
+ed., SIAM 2010, Ex. 6.15) gives 7 529.71 kg for the Delta III GTO ascent, as do YAPSS
+(7 529.71), ASSET (7 529.75) and PSOPT (7 529.66): the tolerance, 0.01 % (0.75 kg), is the
+issue's and ten times their spread. Solve times are measured by benchmarks/optimal.py, not here.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+pytest.importorskip("casadi")
+
+from robust_ascent.cli import main
+from robust_ascent.config import load_config
+from robust_ascent.optimal.output import history, summary
+from robust_ascent.optimal.solve import solve_optimal
+from robust_ascent.physics.orbit import orbit_elements
+
+BETTS_FINAL_MASS_KG = 7529.71
+
+
+@pytest.fixture(scope="module")
+def gto():
+    config = load_config(vehicle="delta-iii-gto")
+    return config, solve_optimal(config)
+
+
+def test_delta_iii_gto_matches_the_published_optimum(gto) -> None:
+    _, result = gto
+    assert result.status == "optimal"
+    assert abs(result.final_mass_kg - BETTS_FINAL_MASS_KG) < 1e-4 * BETTS_FINAL_MASS_KG
+    # Betts: about 924.1 s
+    assert result.final_time_s == pytest.approx(924.1, abs=0.5)
+    # the mesh stopped because doubling it moved the final mass by less than 1 kg
+    assert len(result.meshes) >= 2
+    assert abs(result.meshes[-1].final_mass_kg - result.meshes[-2].final_mass_kg) < 1.0
+
+
+def test_delta_iii_gto_meets_the_orbit(gto) -> None:
+    config, result = gto
+    tr = result.trajectory
+    model = result.model
+    elements = orbit_elements(tr["position_m"][-1], tr["velocity_mps"][-1], model.mu_m3ps2,
+                              model.earth_radius_m)
+    orbit = config.mission.target.orbit
+    assert elements["semi_major_axis_km"] * 1e3 == pytest.approx(orbit.semi_major_axis_m,
+                                                               abs=10.0)
+    assert elements["eccentricity"] == pytest.approx(orbit.eccentricity, abs=1e-6)
+    assert elements["inclination_deg"] == pytest.approx(orbit.inclination_deg, abs=1e-5)
+    assert elements["node_deg"] == pytest.approx(orbit.node_deg, abs=1e-5)
+    assert elements["argument_of_perigee_deg"] == pytest.approx(orbit.argument_of_perigee_deg,
+                                                                abs=1e-4)
+    # the state is continuous and the mass falls by the burns and drops only
+    assert np.all(np.diff(tr["time_s"]) >= 0.0)
+    assert np.all(np.diff(tr["mass_kg"]) <= 1e-9)
+    assert np.allclose(np.linalg.norm(tr["thrust_axis"], axis=1), 1.0, atol=1e-6)
+
+
+def test_paper_vehicle_optimum_keeps_the_alpha_limit() -> None:
+    config = load_config()
+    config = config.model_copy(update={"optimal": config.optimal.model_copy(
+        update={"max_alpha_deg": 8.0})})
+    result = solve_optimal(config)
+    assert result.status == "optimal", result.message
+    table = history(result)
+    data = summary(result, config, table)
+    alpha = data["constraints"]["angle_of_attack_deg"]
+    assert alpha["max"] <= 8.0 + 1e-3
+    assert alpha["active"]
+    final = data["final"]
+    target = config.mission.target
+    assert final["altitude_m"] == pytest.approx(target.altitude_m, abs=1.0)
+    assert final["inertial_speed_mps"] == pytest.approx(target.speed_mps, abs=0.01)
+    assert final["inertial_flight_path_angle_deg"] == pytest.approx(0.0, abs=1e-4)
+    # more than any guided design of the project reaches (158 651.6 kg, the tabulated first
+    # arc, within a tighter envelope), less than the unlimited optimum (159 977 kg)
+    assert 158_700.0 < result.final_mass_kg < 159_977.0
+
+
+def test_unreachable_speed_is_reported_with_the_largest_reachable() -> None:
+    config = load_config()
+    target = config.mission.target.model_copy(update={"velocity_frame": "relative"})
+    config = config.model_copy(update={"mission": config.mission.model_copy(
+        update={"target": target})})
+    result = solve_optimal(config)
+    assert result.status == "unreachable"
+    assert result.reachable_speed_mps is not None
+    # 7 800 m/s inertial is within reach; Earth-relative the rotation's 408 m/s is missing
+    assert 7_300.0 < result.reachable_speed_mps < 7_800.0 - 100.0
+    assert "out of reach" in result.message
+    # all the propellant burnt: the final mass is the dry mass
+    assert result.final_mass_kg == pytest.approx(result.phase_plan.final_dry_mass_kg, abs=0.5)
+
+
+def test_command_writes_its_outputs(tmp_path, capsys) -> None:
+    out = tmp_path / "optimum"
+    code = main(["optimal", "--vehicle", "delta-iii-gto", "--out", str(out), "--json",
+                 "--intervals", "20"])
+    assert code == 0
+    printed = json.loads(capsys.readouterr().out)
+    assert sorted(p.name for p in out.iterdir() if not p.name.startswith(".")) == [
+        "history.csv", "optimal.json",
+        "optimal.png"]
+    written = json.loads((out / "optimal.json").read_text())
+    assert written["final_mass_kg"] == printed["final_mass_kg"]
+    assert math.isclose(written["final_mass_kg"], BETTS_FINAL_MASS_KG, rel_tol=1e-4)
+    assert {"status", "constraints", "mesh", "orbit", "final", "phases"} <= set(written)
+    header = (out / "history.csv").read_text().splitlines()[0].split(",")
+    assert header[:3] == ["time_s", "phase", "altitude_m"]
+
+
+@pytest.mark.parametrize("args, words", [
+    (["--max-alpha", "-1"], "--max-alpha -1"),
+    (["--intervals", "1"], "--intervals 1"),
+    (["--speed-frame", "relative"], "state target"),
+])
+def test_command_refuses_bad_flags(args, words, capsys) -> None:
+    code = main(["optimal", "--vehicle", "delta-iii-gto", *args])
+    err = capsys.readouterr().err
+    assert code == 2
+    assert words in err
+    assert len(err.strip().splitlines()) == 1
