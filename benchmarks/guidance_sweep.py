@@ -7,7 +7,8 @@ any ends 'ok' off target (docs/model.md, "Guidance sweep").
 Targets: state targets at 150-400 km from 3500 m/s to beyond reach, orbit targets up to
 200 x 1000 km, inclinations 28.5-60 deg, target planes (a node: guidance steers out of plane)
 with injection at perigee or free (an argument of perigee); the three packaged vehicles;
-guidance cycles 0.5-8 s and terminal freezes 0-120 s. Each case is one nominal flight of the vehicle's default design;
+guidance cycles 0.5-8 s and terminal freezes 0-120 s. Each case is one nominal flight of the
+vehicle's default design;
 the table counts the statuses and the largest misses of the flights that ended 'ok'.
 """
 

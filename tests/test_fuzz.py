@@ -576,7 +576,8 @@ def test_a_deeply_dotted_table_header_is_one_line():
     RecursionError out of main()."""
     message = _config_error(default_config_text() + "[" + ".".join(["a"] * 2000) + "]\n")
     assert message.endswith("a: unknown key; this table takes vehicle, mission, guidance, "
-                            "attitude, earth, numerics, uncertainty (see `ascent config show`)")
+                            "attitude, earth, numerics, uncertainty, optimal "
+                            "(see `ascent config show`)")
 
 
 def test_a_non_finite_value_deep_down_is_named():

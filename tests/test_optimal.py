@@ -18,10 +18,11 @@ import pytest
 pytest.importorskip("casadi")
 
 from robust_ascent.cli import main
-from robust_ascent.config import load_config
+from robust_ascent.config import load_config, with_law
 from robust_ascent.optimal.output import history, summary
 from robust_ascent.optimal.solve import solve_optimal
 from robust_ascent.physics.orbit import orbit_elements
+from robust_ascent.simulate import simulate
 
 BETTS_FINAL_MASS_KG = 7529.71
 
@@ -82,6 +83,13 @@ def test_paper_vehicle_optimum_keeps_the_alpha_limit() -> None:
     # more than any guided design of the project reaches (158 651.6 kg, the tabulated first
     # arc, within a tighter envelope), less than the unlimited optimum (159 977 kg)
     assert 158_700.0 < result.final_mass_kg < 159_977.0
+    # the optimal first arc, flown by the kernel with guidance after t1, reaches the target
+    # and carries more than the closed-loop optimum (158 492.3 kg), less than the optimum
+    design = data["first_arc_design"]
+    assert design is not None and design["t1_s"] == pytest.approx(result.staging_time_s)
+    flown = simulate(with_law(config, "closed-loop-tabulated"), [list(design.values())])
+    assert flown.reached()[0]
+    assert 158_492.3 < flown.mass_kg[0] < result.final_mass_kg
 
 
 def test_unreachable_speed_is_reported_with_the_largest_reachable() -> None:

@@ -17,6 +17,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
+from robust_ascent.guidance import law_named
 from robust_ascent.optimal.solve import OptimalResult
 from robust_ascent.physics.orbit import orbit_elements
 
@@ -147,10 +148,46 @@ def summary(result: OptimalResult, config: Any, table: dict[str, np.ndarray] | N
                     "thrust_vac_n": p.propulsion.thrust_vac_n,
                     "mass_flow_kgps": p.propulsion.mass_flow_kgps}
                    for p in result.phase_plan.phases],
+        "first_arc_design": first_arc_design(result, config, table),
         "mesh": [{"intervals": m.intervals, "final_mass_kg": m.final_mass_kg,
                   "status": m.status, "iterations": m.iterations, "solve_s": m.solve_s,
                   "build_s": m.build_s} for m in result.meshes],
     }
+
+
+def first_arc_design(result: OptimalResult, config: Any, table: dict[str, np.ndarray]
+                     ) -> dict[str, float] | None:
+    """The optimum's first arc as a design of ``closed-loop-tabulated``: t1 the optimum's
+    staging time, the pitch at the law's nodes (k/8 of [t0, t1]) and at t1 read off the
+    optimum, so that the kernel flies the optimal first arc (linear between the nodes) and
+    guidance from t1 on, under dispersions too. None where the optimum has no staging time
+    or flies out of plane (a yaw above 2 deg on the arc below 75 deg of flight-path angle:
+    the law's arc is in the plane)."""
+    t1 = result.staging_time_s
+    if t1 is None:
+        return None
+    law = law_named("closed-loop-tabulated")
+    t0 = config.mission.vertical_rise_s
+    time_s = table["time_s"]
+    # the yaw is read once the velocity is off the vertical (its azimuth means little there)
+    arc = ((time_s >= t0) & (time_s <= t1)
+           & (table["relative_flight_path_angle_deg"] < 75.0))
+    if np.max(np.abs(table["yaw_deg"][arc]), initial=0.0) > 2.0:
+        return None
+    # the arc's own points (the booster's phase): the staging instant's pitch is the arc's
+    before = np.flatnonzero(time_s <= t1)
+    keep = before[np.concatenate([np.diff(time_s[before]) > 0.0, [True]])]
+    design: dict[str, float] = {}
+    for name in law.design_names:
+        if name == "t1_s":
+            design[name] = float(t1)
+        elif name == "theta1_deg":
+            design[name] = float(np.interp(t1, time_s[keep], table["pitch_deg"][keep]))
+        else:
+            k = int(name.removeprefix("theta_n").removesuffix("_deg"))
+            at = t0 + k * (t1 - t0) / (len(law.design_names) - 1)
+            design[name] = float(np.interp(at, time_s[keep], table["pitch_deg"][keep]))
+    return design
 
 
 def write_history_csv(table: dict[str, np.ndarray], path: Path) -> None:

@@ -23,15 +23,25 @@ import numpy as np
 from robust_ascent.config.models import Config
 from robust_ascent.errors import ConfigError
 from robust_ascent.guidance import law_of
+from robust_ascent.optimal.mesh import refine
 from robust_ascent.optimal.model import SymbolicModel, inertial_from_earth_fixed
 from robust_ascent.optimal.phases import PhasePlan, phase_plan
 from robust_ascent.optimal.targets import target_of
-from robust_ascent.optimal.transcription import Collocation, PathLimits, Transcription
+from robust_ascent.optimal.transcription import (
+    Collocation,
+    PathLimits,
+    Transcription,
+    point_fractions,
+)
 from robust_ascent.optimal.watch import SettledWatch
 from robust_ascent.physics.orbit import local_frame
 from robust_ascent.plan import compile_plan
 from robust_ascent.simulate import fly
 
+LOAD_LIMIT_SMOOTHING = 3e-6
+"""On an arc where q rides its limit the axis at neighbouring points is not pinned down and
+IPOPT cycles without it. Its cost: 2.5 kg of the paper vehicle's 158.8 t under an alpha limit,
+0.3 kg of the Delta III's 7.5 t (the answer is that much low: still a lower bound)."""
 ACCEPTABLE_TOLERANCE = 1e-5
 """IPOPT's 'acceptable' level (scaled units), reached for ten iterations in a row, counts as
 converged: the tables are piecewise linear in altitude and alpha (the kernel's interpolants),
@@ -60,7 +70,9 @@ class OptimalSettings:
     max_iterations: int = 500
     time_limit_s: float = 120.0
     tolerance: float = 1e-8
-    smoothing: float = 1e-4
+    smoothing: float | None = None
+    """The price on the squared turn rate of the axis (optimal.transcription); None: 0, or
+    ``LOAD_LIMIT_SMOOTHING`` where a q or q |alpha| limit is set."""
     vertical_rise: bool = True
     print_level: int = 0
     """IPOPT's own output (0: none, 5: a line per iteration)."""
@@ -121,6 +133,14 @@ class OptimalResult:
     @property
     def ok(self) -> bool:
         return self.status == "optimal"
+
+
+def _smoothing(settings: OptimalSettings) -> float:
+    if settings.smoothing is not None:
+        return settings.smoothing
+    limits = settings.limits
+    loaded = limits.q_max_pa is not None or limits.q_alpha_max_parad is not None
+    return LOAD_LIMIT_SMOOTHING if loaded else 0.0
 
 
 def launch_angle_rad(config: Config) -> float:
@@ -192,16 +212,11 @@ def _share(total: int, durations: np.ndarray, floor: int) -> list[int]:
     return [max(floor, round(x)) for x in raw]
 
 
-def _point_times(boundaries: np.ndarray, intervals: list[int], tau: np.ndarray
+def _point_times(boundaries: np.ndarray, mesh: list[np.ndarray], tau: np.ndarray
                  ) -> list[np.ndarray]:
     """Times of each phase's state points (interval starts and Radau points, then its end)."""
-    out = []
-    d = tau.size - 1
-    for k, n in enumerate(intervals):
-        start, end = boundaries[k], boundaries[k + 1]
-        local = np.concatenate([(i + tau[:d]) / n for i in range(n)] + [np.array([1.0])])
-        out.append(start + (end - start) * local)
-    return out
+    return [boundaries[k] + (boundaries[k + 1] - boundaries[k]) * point_fractions(widths, tau)
+            for k, widths in enumerate(mesh)]
 
 
 def _interpolate(source_t: np.ndarray, values: np.ndarray, t: np.ndarray) -> np.ndarray:
@@ -215,7 +230,7 @@ def _initial_values(col: Collocation, tr: Transcription, guess: dict[str, np.nda
     s = col.scales
     plan = col.plan
     boundaries = plan.boundaries(t1_s, tf_s)
-    times = _point_times(boundaries, col.intervals, col.tau)
+    times = _point_times(boundaries, col.mesh, col.tau)
     parts: list[np.ndarray] = []
     if plan.t1_bounds_s is not None:
         low, high = plan.t1_bounds_s
@@ -258,7 +273,7 @@ def _read(col: Collocation, tr: Transcription, solution: np.ndarray
     xs = [np.asarray(out[1 + k]) for k in range(n_phase)]
     us = [np.asarray(out[1 + n_phase + k]) for k in range(n_phase)]
     boundaries = col.plan.boundaries(t1 if t1 is not None else col.plan.t1_guess_s, tf)
-    times = _point_times(boundaries, col.intervals, col.tau)
+    times = _point_times(boundaries, col.mesh, col.tau)
     cols: dict[str, list[np.ndarray]] = {k: [] for k in
                                          ("time_s", "state", "thrust_axis", "phase")}
     for k in range(n_phase):
@@ -305,7 +320,8 @@ def solve_optimal(config: Config, settings: OptimalSettings | None = None,
         tf_guess = 0.5 * (last_start + plan.max_final_time_s)
     x0_state = initial_state(config)
     durations = np.diff(plan.boundaries(t1_guess, tf_guess))
-    intervals = _share(settings.intervals, durations, settings.min_intervals)
+    mesh = [np.full(n, 1.0 / n) for n in _share(settings.intervals, durations,
+                                                   settings.min_intervals)]
     meshes: list[MeshSolve] = []
     source = guess
     t1, tf = t1_guess, tf_guess
@@ -313,8 +329,8 @@ def solve_optimal(config: Config, settings: OptimalSettings | None = None,
     status, message = "failed", ""
     for refinement in range(settings.max_refinements + 1):
         started = time.perf_counter()
-        col = Collocation(model, plan, x0_state, target, settings.limits, intervals,
-                          settings.degree, speed_slack=elastic, smoothing=settings.smoothing)
+        col = Collocation(model, plan, x0_state, target, settings.limits, mesh,
+                          settings.degree, speed_slack=elastic, smoothing=_smoothing(settings))
         tr = col.build()
         watch = SettledWatch(tr.lower_x.size, tr.lower_g.size,
                              (tr.lower_x, tr.upper_x, tr.lower_g, tr.upper_g))
@@ -339,7 +355,8 @@ def solve_optimal(config: Config, settings: OptimalSettings | None = None,
         mass = float(trajectory["mass_kg"][-1])
         success = bool(stats.get("success", False)) or return_status in (
             "Solved_To_Acceptable_Level", "Settled")
-        meshes.append(MeshSolve(list(intervals), mass, return_status,
+        intervals = [int(m.size) for m in mesh]
+        meshes.append(MeshSolve(intervals, mass, return_status,
                                 success, int(stats.get("iter_count", 0)), solved - built,
                                 built - started))
         say(f"mesh {refinement + 1}: {sum(intervals)} intervals, final mass {mass:.2f} kg, "
@@ -357,7 +374,7 @@ def solve_optimal(config: Config, settings: OptimalSettings | None = None,
         if previous is not None and abs(mass - previous[4]) < settings.mass_tolerance_kg:
             status = "optimal"
             break
-        intervals = [2 * n for n in intervals]
+        mesh = refine(col, tr, solution)
     else:
         message = (f"the final mass still moved by more than {settings.mass_tolerance_kg:g} kg "
                    f"after {settings.max_refinements} mesh refinements")

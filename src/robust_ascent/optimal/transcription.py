@@ -43,6 +43,21 @@ def radau_matrices(degree: int) -> tuple[np.ndarray, np.ndarray]:
     return tau, d
 
 
+def point_fractions(widths: np.ndarray, tau: np.ndarray) -> np.ndarray:
+    """Where a phase's state points lie, as fractions of it: each interval's start and Radau
+    points but its last (the next interval's start), then the phase's end."""
+    starts = np.concatenate([[0.0], np.cumsum(widths)[:-1]])
+    d = tau.size - 1
+    inner = (starts[:, None] + widths[:, None] * tau[None, :d]).ravel()
+    return np.concatenate([inner, [1.0]])
+
+
+def collocation_fractions(widths: np.ndarray, tau: np.ndarray) -> np.ndarray:
+    """Where a phase's collocation (Radau) points lie, as fractions of it."""
+    starts = np.concatenate([[0.0], np.cumsum(widths)[:-1]])
+    return (starts[:, None] + widths[:, None] * tau[None, 1:]).ravel()
+
+
 @dataclass(frozen=True)
 class Scales:
     """Units of the NLP: length, speed, time, mass."""
@@ -91,18 +106,18 @@ a state target may take (the elastic form that finds the largest reachable speed
 
 
 class Collocation:
-    """Builds the NLP of a phase plan on a mesh: ``intervals[k]`` intervals of equal length in
-    phase k, each of polynomial degree ``degree``."""
+    """Builds the NLP of a phase plan on a mesh: ``mesh[k]`` the widths of phase k's
+    intervals as fractions of the phase (summing to 1), each of polynomial degree ``degree``."""
 
     def __init__(self, model: SymbolicModel, plan: PhasePlan, initial_state: np.ndarray,
-                 target: Target, limits: PathLimits, intervals: list[int], degree: int = 3,
+                 target: Target, limits: PathLimits, mesh: list[np.ndarray], degree: int = 3,
                  speed_slack: bool = False, smoothing: float = 0.0) -> None:
         self.model = model
         self.plan = plan
         self.initial_state = np.asarray(initial_state, dtype=float)
         self.target = target
         self.limits = limits
-        self.intervals = [int(n) for n in intervals]
+        self.mesh = [np.asarray(m, dtype=float) / float(np.sum(m)) for m in mesh]
         self.degree = int(degree)
         self.speed_slack = speed_slack
         self.smoothing = float(smoothing)
@@ -175,7 +190,8 @@ class Collocation:
         previous_drop: Any = 0.0
         mass_floor = plan.final_dry_mass_kg / s.mass_kg
         for k, phase in enumerate(plan.phases):
-            n = self.intervals[k]
+            widths = self.mesh[k]
+            n = widths.size
             end = time_of(phase.end_s)
             x = ca.MX.sym(f"X{k}", STATE_SIZE, n * d + 1)
             state_lo = np.array([-4.0] * 3 + [-4.0] * 3 + [mass_floor])
@@ -197,11 +213,13 @@ class Collocation:
             points = x[:, 1:]
             f = rates.map(n * d)(points, u)
             slopes = ca.mtimes(x, self._differentiation(n))
-            add_constraint(slopes - (duration / n) * f, 0.0, 0.0)
+            step = ca.repmat(ca.DM(np.repeat(widths, d)).T, STATE_SIZE, 1)
+            add_constraint(slopes - duration * (step * f), 0.0, 0.0)
             if not phase.vertical:
                 add_constraint(ca.sum1(u * u), 1.0, 1.0)
                 self._path_constraints(loads.map(n * d)(points, u), add_constraint)
-            layout["phases"].append({"x": x, "u": u, "start": start, "end": end, "n": n})
+            layout["phases"].append({"x": x, "u": u, "start": start, "end": end,
+                                     "widths": widths})
             previous_end = x[:, -1]
             drop = phase.drop_kg
             previous_drop = (drop.constant + (drop.per_t1 * t1 * s.time_s
@@ -223,8 +241,13 @@ class Collocation:
             # point and IPOPT cycles; the price is far below a kilogram (optimal.solve)
             for entry, phase in zip(layout["phases"], plan.phases, strict=True):
                 if entry["u"].shape[1] > 1 and not phase.vertical:
-                    objective = objective + self.smoothing * ca.sumsqr(
-                        entry["u"][:, 1:] - entry["u"][:, :-1])
+                    # sum |du|^2 / dt: the integral of the squared turn rate, the same price
+                    # on every mesh (and a firmer hold on neighbours the finer the mesh)
+                    gaps = np.diff(collocation_fractions(entry["widths"], self.tau))
+                    turn = entry["u"][:, 1:] - entry["u"][:, :-1]
+                    duration = entry["end"] - entry["start"]
+                    objective = objective + self.smoothing / duration * ca.sum2(
+                        ca.sum1(turn * turn) / ca.DM(gaps).T)
         if slack is not None:
             objective = objective + SLACK_WEIGHT * slack
         layout.update(t1=t1, tf=tf, slack=slack, final=final)
