@@ -135,3 +135,29 @@ def test_command_refuses_bad_flags(args, words, capsys) -> None:
     assert code == 2
     assert words in err
     assert len(err.strip().splitlines()) == 1
+
+
+def test_path_limits_take_the_configs_units() -> None:
+    """kPa deg to Pa rad: 183 kPa deg is 3 194 Pa rad (a limit in the wrong unit would be
+    3 283 times too loose and never bind)."""
+    from robust_ascent.optimal.solve import OptimalSettings
+
+    config = load_config()
+    config = config.model_copy(update={"optimal": config.optimal.model_copy(update={
+        "max_alpha_deg": 8.0, "max_dynamic_pressure_kpa": 43.8, "max_q_alpha_kpa_deg": 183.0,
+        "max_axial_g": 5.0})})
+    limits = OptimalSettings.of(config).limits
+    assert limits.alpha_max_rad == pytest.approx(math.radians(8.0))
+    assert limits.q_max_pa == pytest.approx(43_800.0)
+    assert limits.q_alpha_max_parad == pytest.approx(183e3 * math.pi / 180.0)
+    assert limits.axial_max_g == 5.0
+
+
+def test_a_staging_guess_past_the_burnout_starts_before_it() -> None:
+    """Table 3's robust design stages at 170 s, after the booster's burnout (153.55 s): the
+    phases start from just before the burnout, the booster never carried empty."""
+    from robust_ascent.optimal.phases import phase_plan
+
+    plan = phase_plan(load_config(), 170.0, (100.0, 200.0))
+    assert plan.t1_guess_s < 153.55
+    assert plan.t1_bounds_s is not None and plan.t1_bounds_s[1] == pytest.approx(153.549, abs=1e-3)

@@ -238,6 +238,9 @@ def build_parser() -> argparse.ArgumentParser:
     ot.add_argument("--max-axial", type=float, metavar="G",
                     help="axial acceleration at most this (optimal.max_axial_g)")
     ot.add_argument("--intervals", type=int, help="mesh intervals of the first mesh (40)")
+    ot.add_argument("--mass-tolerance", type=float, metavar="KG",
+                    help="refine the mesh until the final mass moves by less than this "
+                    "(optimal.mass_tolerance_kg, 1)")
     ot.add_argument("--speed-frame", choices=("inertial", "relative"),
                     help="the frame of the target speed (overrides the config's)")
     ot.add_argument("--json", action="store_true", help="print one JSON object")

@@ -15,10 +15,10 @@ from robust_ascent.errors import ConfigError
 
 LIMIT_FLAGS = (("max_alpha", "max_alpha_deg"), ("max_q", "max_dynamic_pressure_kpa"),
                ("max_q_alpha", "max_q_alpha_kpa_deg"), ("max_axial", "max_axial_g"),
-               ("intervals", "intervals"))
+               ("intervals", "intervals"), ("mass_tolerance", "mass_tolerance_kg"))
 
 
-def cmd_optimal(args: argparse.Namespace) -> None:
+def cmd_optimal(args: argparse.Namespace) -> int:
     if importlib.util.find_spec("casadi") is None:
         raise ConfigError("ascent optimal needs CasADi: pip install 'robust-ascent[optimal]'")
     # deferred: these load CasADi
@@ -68,8 +68,13 @@ def cmd_optimal(args: argparse.Namespace) -> None:
         write_out(args, write)
     if args.json:
         print(json.dumps(data, indent=2))
-        return
-    print(_text(data, cfg))
+    else:
+        print(_text(data, cfg))
+    if result.status == "failed":
+        # the last converged mesh's answer was printed (and written): not a converged one
+        print(f"error: {result.message}", file=sys.stderr)
+        return 1
+    return 0
 
 
 def _text(data: dict, cfg) -> str:

@@ -514,9 +514,9 @@ class OptimalControl(_Strict):
         None, gt=0, le=100, description="g: sensed acceleration along the axis at most this")
     intervals: int = Field(40, ge=4, le=5000, description="mesh intervals of the first mesh")
     mass_tolerance_kg: float = Field(
-        1.0, gt=0, le=1e4, description="kg: the mesh doubles until the final mass moves by "
-        "less than this")
-    max_refinements: int = Field(4, ge=0, le=8, description="mesh doublings at most")
+        1.0, gt=0, le=1e4, description="kg: the mesh is refined until the final mass moves "
+        "by less than this")
+    max_refinements: int = Field(4, ge=1, le=8, description="mesh refinements at most")
     time_limit_s: float = Field(120.0, gt=0, le=86400, description="s: IPOPT's limit per mesh")
 
 

@@ -24,7 +24,9 @@ and linear in alpha, Mach clamped to the table and alpha extrapolated past its l
 (physics.atmosphere, physics.aerodynamics). Two regularisations keep the expressions smooth
 where the model is singular, both far below what a flight notices: |v_rel| is
 sqrt(|v_rel|^2 + (1e-3 m/s)^2), so the drag is smooth through rest at lift-off, and the sine of
-alpha is taken no smaller than 1e-9 (the lift's direction at alpha = 0, where C_L = 0).
+alpha is sqrt(|u x v_hat|^2 + 1e-8) (the lift's direction at alpha = 0, where C_L = 0, and
+C_D's corner there). The alpha and altitude interpolants' corners are rounded
+(``rounded_linear``).
 """
 
 from __future__ import annotations

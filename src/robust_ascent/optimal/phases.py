@@ -75,6 +75,13 @@ def phase_plan(config: Config, t1_s: float, t1_bounds_s: tuple[float, float],
     ``vertical_rise`` the first phase's axis is free from lift-off."""
     elements = config.vehicle.elements
     el = ElementArrays.nominal(config, 2)
+    # an element that leaves at t1 is best dropped no later than its burnout (carried past
+    # it, it is dead weight): a guess beyond it starts just before it
+    for e, element in enumerate(elements):
+        if element.separation == "t1" and element.ignites_after is None:
+            ignition = 0.0 if element.ignition == "liftoff" else float(element.ignition)
+            burnout = ignition + el.propellant_mass_kg[0, e] / el.mass_flow_kgps[0, e]
+            t1_s = min(t1_s, burnout - 10.0 * PROBE_S)
     t1 = np.array([t1_s, t1_s + PROBE_S])
     ign, burn, sep = element_events(elements, el.propellant_mass_kg, el.mass_flow_kgps, t1)
     off = np.minimum(burn, sep)

@@ -2,11 +2,12 @@
 
 ``solve_optimal`` flies the configuration's guidance law once in the kernel for the initial
 guess, transcribes the phases (optimal.phases) by Radau collocation (optimal.transcription),
-solves with IPOPT, and doubles the mesh until the final mass moves by less than
-``OptimalSettings.mass_tolerance_kg``. A state target is solved in elastic form: the final speed
-may fall short of the target's by a slack that costs far more than it could buy, so the slack
-is zero wherever the target can be reached, and where it cannot the answer is the largest
-speed the vehicle reaches at the target's altitude and flight-path angle (``reachable``).
+solves with IPOPT, and refines the mesh where it is least exact (optimal.mesh) until the final
+mass moves by less than ``OptimalSettings.mass_tolerance_kg``. A state target is solved in
+elastic form: the final speed may fall short of the target's by a slack that costs far more
+than it could buy, so the slack is zero wherever the target can be reached, and where it
+cannot the answer is the largest speed the vehicle reaches at the target's altitude and
+flight-path angle (``reachable``).
 """
 
 from __future__ import annotations
@@ -40,8 +41,10 @@ from robust_ascent.simulate import fly
 
 LOAD_LIMIT_SMOOTHING = 3e-6
 """On an arc where q rides its limit the axis at neighbouring points is not pinned down and
-IPOPT cycles without it. Its cost: 2.5 kg of the paper vehicle's 158.8 t under an alpha limit,
-0.3 kg of the Delta III's 7.5 t (the answer is that much low: still a lower bound)."""
+IPOPT cycles without it, so a load limit turns it on. Its cost, measured with it forced on
+where it is not needed: 2.5 kg of the paper vehicle's 158.8 t (alpha limit only), 0.3 kg of
+the Delta III's 7.5 t. The answer is that much low: the mass of a flyable control, a lower
+bound of the true optimum."""
 ACCEPTABLE_TOLERANCE = 1e-5
 """IPOPT's 'acceptable' level (scaled units), reached for ten iterations in a row, counts as
 converged: the tables are piecewise linear in altitude and alpha (the kernel's interpolants),
@@ -57,9 +60,10 @@ class OptimalSettings:
 
     ``intervals``: mesh intervals of the first mesh, shared among the phases by their
     durations (at least ``min_intervals`` each); ``degree``: the collocation polynomials'.
-    The mesh doubles until the final mass moves by less than ``mass_tolerance_kg``, at most
-    ``max_refinements`` times. ``limits``: the path constraints. ``max_iterations`` and
-    ``time_limit_s`` bound each IPOPT solve; ``tolerance`` is IPOPT's."""
+    The mesh is refined (optimal.mesh) until the final mass moves by less than
+    ``mass_tolerance_kg``, at most ``max_refinements`` times. ``limits``: the path
+    constraints. ``max_iterations`` and ``time_limit_s`` bound each IPOPT solve;
+    ``tolerance`` is IPOPT's."""
 
     intervals: int = 40
     min_intervals: int = 2
@@ -91,7 +95,7 @@ class OptimalSettings:
                        q_max_pa=None if o.max_dynamic_pressure_kpa is None
                        else o.max_dynamic_pressure_kpa * 1e3,
                        q_alpha_max_parad=None if o.max_q_alpha_kpa_deg is None
-                       else o.max_q_alpha_kpa_deg * 1e3 / degree,
+                       else o.max_q_alpha_kpa_deg * 1e3 * degree,
                        axial_max_g=o.max_axial_g))
 
 
@@ -310,6 +314,7 @@ def solve_optimal(config: Config, settings: OptimalSettings | None = None,
                  law.variables[law.design_names.index("t1_s")].upper) \
         if "t1_s" in law.design_names else (0.0, math.inf)
     plan = phase_plan(config, t1_guess, t1_bounds, settings.vertical_rise)
+    t1_guess = plan.t1_guess_s
     aero = compile_plan(config, law.basic_design(config)[None, :]).tables
     model = SymbolicModel(aero)
     target = target_of(config)
@@ -365,6 +370,9 @@ def solve_optimal(config: Config, settings: OptimalSettings | None = None,
         if not success:
             message = (f"IPOPT stopped with '{return_status}' on mesh "
                        f"{refinement + 1}")
+            if best is not None:
+                message += (f"; the answer is mesh {refinement}'s (raise "
+                            "optimal.time_limit_s, or lower optimal.max_refinements)")
             break
         previous = best
         best = (trajectory, t1_new, tf_new, slack, mass)
@@ -376,8 +384,11 @@ def solve_optimal(config: Config, settings: OptimalSettings | None = None,
             break
         mesh = refine(col, tr, solution)
     else:
-        message = (f"the final mass still moved by more than {settings.mass_tolerance_kg:g} kg "
-                   f"after {settings.max_refinements} mesh refinements")
+        moved = abs(meshes[-1].final_mass_kg - meshes[-2].final_mass_kg)
+        message = (f"the final mass still moved by {moved:.2f} kg on the last of "
+                   f"{settings.max_refinements} mesh refinements (more than "
+                   f"mass_tolerance_kg = {settings.mass_tolerance_kg:g}): raise "
+                   "optimal.max_refinements or optimal.mass_tolerance_kg")
     if best is None:
         raise OptimalError(message + "; try more intervals, a closer initial guess "
                              "(guidance.design), or looser path limits")

@@ -79,7 +79,7 @@ class Scales:
 @dataclass(frozen=True)
 class PathLimits:
     """Path constraints (None: none): |alpha| (rad), q (Pa), q |alpha| (Pa rad), the axial
-    acceleration (g). The alpha limit holds where q is at least ``alpha_min_q_pa``."""
+    acceleration (g), each at every collocation point after the vertical rise."""
 
     alpha_max_rad: float | None = None
     q_max_pa: float | None = None
@@ -222,9 +222,9 @@ class Collocation:
                                      "widths": widths})
             previous_end = x[:, -1]
             drop = phase.drop_kg
-            previous_drop = (drop.constant + (drop.per_t1 * t1 * s.time_s
-                                              if drop.per_t1 != 0.0 and t1 is not None else 0.0)
-                             ) / s.mass_kg
+            previous_drop = ((drop.constant + drop.per_t1 * t1 * s.time_s)
+                             if drop.per_t1 != 0.0 and t1 is not None
+                             else drop.at(plan.t1_guess_s)) / s.mass_kg
             start = end
         final = previous_end
         assert final is not None
@@ -238,7 +238,7 @@ class Collocation:
         if self.smoothing > 0.0:
             # a small price on the turn between neighbouring control points: on a state-
             # constrained arc (q at its limit) the axis is otherwise not unique from point to
-            # point and IPOPT cycles; the price is far below a kilogram (optimal.solve)
+            # point and IPOPT cycles (its cost: optimal.solve.LOAD_LIMIT_SMOOTHING)
             for entry, phase in zip(layout["phases"], plan.phases, strict=True):
                 if entry["u"].shape[1] > 1 and not phase.vertical:
                     # sum |du|^2 / dt: the integral of the squared turn rate, the same price

@@ -17,8 +17,9 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-FEASIBLE = 1e-9
-"""Largest constraint or bound violation (scaled units) of an iterate that counts."""
+FEASIBLE = 1e-8
+"""Largest constraint or bound violation (scaled units) of an iterate that counts: IPOPT's
+own bound relaxation (bound_relax_factor, 1e-8) lets an iterate sit that far past a bound."""
 STEADY = 1e-8
 """Spread of the objective (scaled: 1e-8 of the lift-off mass, 16 g for the paper's vehicle)."""
 WINDOW = 12
