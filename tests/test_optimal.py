@@ -161,3 +161,28 @@ def test_a_staging_guess_past_the_burnout_starts_before_it() -> None:
     plan = phase_plan(load_config(), 170.0, (100.0, 200.0))
     assert plan.t1_guess_s < 153.55
     assert plan.t1_bounds_s is not None and plan.t1_bounds_s[1] == pytest.approx(153.549, abs=1e-3)
+
+
+def test_unreachable_orbit_is_reported_with_the_largest_reachable_apogee() -> None:
+    """The Delta III aimed at a = 90 000 km, e = 0.92 (apogee 165 000 km): out of reach; the
+    answer is the highest apogee it reaches on the target's perigee, plane and apsides."""
+    config = load_config(vehicle="delta-iii-gto")
+    orbit = config.mission.target.orbit.model_copy(update={"semi_major_axis_m": 9.0e7,
+                                                          "eccentricity": 0.92})
+    target = config.mission.target.model_copy(update={"orbit": orbit})
+    config = config.model_copy(update={"mission": config.mission.model_copy(
+        update={"target": target})})
+    result = solve_optimal(config)
+    assert result.status == "unreachable"
+    assert "out of reach" in result.message
+    apogee = result.reachable_apogee_altitude_m
+    # the perigee held at the target's 822 km costs apogee: 23 338 km when measured, below the
+    # GTO's 35 786 km (at a 180 km perigee) and far below the target's 165 000 km
+    assert apogee is not None and 0.0 < apogee < 9.0e7 * 1.92 - result.model.earth_radius_m
+    tr = result.trajectory
+    elements = orbit_elements(tr["position_m"][-1], tr["velocity_mps"][-1],
+                              result.model.mu_m3ps2, result.model.earth_radius_m)
+    assert elements["apogee_altitude_km"] * 1e3 == pytest.approx(apogee, abs=100.0)
+    assert elements["perigee_altitude_km"] * 1e3 == pytest.approx(
+        9.0e7 * 0.08 - result.model.earth_radius_m, abs=100.0)
+    assert result.final_mass_kg == pytest.approx(result.phase_plan.final_dry_mass_kg, abs=0.5)

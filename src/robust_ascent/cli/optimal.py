@@ -79,11 +79,14 @@ def cmd_optimal(args: argparse.Namespace) -> int:
 
 def _text(data: dict, cfg) -> str:
     lines = [f"{cfg.vehicle.name}: {data['status']} ({data['message']})"]
-    if data["status"] == "unreachable":
+    if data["status"] == "unreachable" and data["reachable_speed_mps"] is not None:
         lines.append(f"largest reachable speed: {data['reachable_speed_mps']:.1f} m/s "
                      f"({cfg.mission.target.velocity_frame}) at "
                      f"{cfg.mission.target.altitude_m / 1e3:g} km; target "
                      f"{cfg.mission.target.speed_mps:g} m/s")
+    if data["status"] == "unreachable" and data["reachable_apogee_altitude_km"] is not None:
+        lines.append(f"largest reachable apogee: {data['reachable_apogee_altitude_km']:,.1f} km "
+                     "(perigee, plane and line of apsides the target's)")
     lines.append(f"final mass {data['final_mass_kg']:,.2f} kg (payload capability "
                  f"{data['payload_capability_kg']:,.2f} kg) at t = {data['final_time_s']:.2f} s"
                  + ("" if data["staging_time_s"] is None

@@ -90,6 +90,7 @@ class SymbolicModel:
         self.rotation_rate_radps = float(env[ENV_ROTATION_RATE_RADPS])
         self.reference_area_m2 = float(env[ENV_REFERENCE_AREA_M2])
         self.mu_m3ps2 = self.surface_gravity_mps2 * self.earth_radius_m ** 2
+        self.circular_speed_mps = math.sqrt(self.mu_m3ps2 / self.earth_radius_m)
         self.cd_scale = float(cd_scale)
         self.cl_scale = float(cl_scale)
         self._atmosphere_columns(np.asarray(tables.atm, dtype=float),

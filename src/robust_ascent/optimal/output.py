@@ -141,6 +141,8 @@ def summary(result: OptimalResult, config: Any, table: dict[str, np.ndarray] | N
         "final_time_s": result.final_time_s,
         "staging_time_s": result.staging_time_s,
         "reachable_speed_mps": result.reachable_speed_mps,
+        "reachable_apogee_altitude_km": None if result.reachable_apogee_altitude_m is None
+        else result.reachable_apogee_altitude_m / 1e3,
         "final": final,
         "orbit": orbit,
         "constraints": activity,

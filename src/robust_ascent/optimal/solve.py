@@ -27,7 +27,7 @@ from robust_ascent.guidance import law_of
 from robust_ascent.optimal.mesh import refine
 from robust_ascent.optimal.model import SymbolicModel, inertial_from_earth_fixed
 from robust_ascent.optimal.phases import PhasePlan, phase_plan
-from robust_ascent.optimal.targets import target_of
+from robust_ascent.optimal.targets import slack_bound, target_of
 from robust_ascent.optimal.transcription import (
     Collocation,
     PathLimits,
@@ -50,8 +50,8 @@ ACCEPTABLE_TOLERANCE = 1e-5
 converged: the tables are piecewise linear in altitude and alpha (the kernel's interpolants),
 and where the collocation points cross their nodes the gradient jumps, so the dual
 infeasibility can stall near 1e-6 with the objective settled to 1e-8."""
-SLACK_TOLERANCE_MPS = 1e-3
-"""A speed shortfall above this means the target is out of reach."""
+SLACK_TOLERANCE = 2e-7
+"""A target slack above this (1.6e-3 m/s of speed, 1.3 m of apogee) means out of reach."""
 
 
 @dataclass(frozen=True)
@@ -126,6 +126,7 @@ class OptimalResult:
     final_time_s: float
     staging_time_s: float | None
     reachable_speed_mps: float | None
+    reachable_apogee_altitude_m: float | None
     trajectory: dict[str, np.ndarray]
     meshes: list[MeshSolve]
     phase_plan: PhasePlan
@@ -240,7 +241,7 @@ def _initial_values(col: Collocation, tr: Transcription, guess: dict[str, np.nda
         low, high = plan.t1_bounds_s
         parts.append(np.array([min(max(t1_s, low), high) / s.time_s]))
     parts.append(np.array([tf_s / s.time_s]))
-    if col.speed_slack:
+    if col.slack_bound is not None:
         parts.append(np.array([0.0]))
     source_t = guess["time_s"]
     state = np.concatenate([guess["position_m"], guess["velocity_mps"],
@@ -260,7 +261,8 @@ def _initial_values(col: Collocation, tr: Transcription, guess: dict[str, np.nda
 
 def _read(col: Collocation, tr: Transcription, solution: np.ndarray
           ) -> tuple[dict[str, np.ndarray], float | None, float, float]:
-    """The solution as a flight (``OptimalResult.trajectory``), t1, tf, speed slack (m/s)."""
+    """The solution as a flight (``OptimalResult.trajectory``), t1, tf, the target's slack
+    (dimensionless: optimal.targets)."""
     s = col.scales
     layout = tr.layout
     f = ca.Function("read", [tr.nlp["x"]],
@@ -272,7 +274,7 @@ def _read(col: Collocation, tr: Transcription, solution: np.ndarray
     head = np.asarray(out[0]).ravel()
     t1 = float(head[0] * s.time_s) if layout["t1"] is not None else None
     tf = float(head[1 if t1 is not None else 0] * s.time_s)
-    slack = float(head[-1] * s.speed_mps) if layout["slack"] is not None else 0.0
+    slack = float(head[-1]) if layout["slack"] is not None else 0.0
     n_phase = len(layout["phases"])
     xs = [np.asarray(out[1 + k]) for k in range(n_phase)]
     us = [np.asarray(out[1 + n_phase + k]) for k in range(n_phase)]
@@ -318,7 +320,7 @@ def solve_optimal(config: Config, settings: OptimalSettings | None = None,
     aero = compile_plan(config, law.basic_design(config)[None, :]).tables
     model = SymbolicModel(aero)
     target = target_of(config)
-    elastic = config.mission.target.orbit is None
+    bound = slack_bound(config)
     tf_guess = float(min(guess["time_s"][-1], plan.max_final_time_s))
     last_start = plan.boundaries(t1_guess, tf_guess)[-2]
     if tf_guess <= last_start:
@@ -335,7 +337,7 @@ def solve_optimal(config: Config, settings: OptimalSettings | None = None,
     for refinement in range(settings.max_refinements + 1):
         started = time.perf_counter()
         col = Collocation(model, plan, x0_state, target, settings.limits, mesh,
-                          settings.degree, speed_slack=elastic, smoothing=_smoothing(settings))
+                          settings.degree, slack_bound=bound, smoothing=_smoothing(settings))
         tr = col.build()
         watch = SettledWatch(tr.lower_x.size, tr.lower_g.size,
                              (tr.lower_x, tr.upper_x, tr.lower_g, tr.upper_g))
@@ -393,17 +395,27 @@ def solve_optimal(config: Config, settings: OptimalSettings | None = None,
         raise OptimalError(message + "; try more intervals, a closer initial guess "
                              "(guidance.design), or looser path limits")
     trajectory, t1_best, tf_best, slack, mass = best
-    reachable = None
-    if status == "optimal" and elastic and slack > SLACK_TOLERANCE_MPS:
+    reachable = reachable_apogee = None
+    orbit = config.mission.target.orbit
+    if status == "optimal" and slack > SLACK_TOLERANCE:
         status = "unreachable"
-        reachable = config.mission.target.speed_mps - slack
-        message = (f"the target speed is out of reach: at most {reachable:.1f} m/s at the "
-                   f"target's altitude and flight-path angle")
+        if orbit is None:
+            reachable = config.mission.target.speed_mps - slack * model.circular_speed_mps
+            message = (f"the target speed is out of reach: at most {reachable:.1f} m/s at the "
+                       f"target's altitude and flight-path angle")
+        else:
+            r_apogee = orbit.radii_m(model.earth_radius_m)[1] - slack * model.earth_radius_m
+            reachable_apogee = r_apogee - model.earth_radius_m
+            message = (f"the target orbit is out of reach: at most an apogee of "
+                       f"{reachable_apogee / 1e3:,.1f} km with its perigee, plane and line of "
+                       "apsides")
     elif status == "optimal":
         message = "converged"
     return OptimalResult(status=status, message=message, final_mass_kg=mass,
                          final_time_s=tf_best, staging_time_s=t1_best,
-                         reachable_speed_mps=reachable, trajectory=trajectory, meshes=meshes,
+                         reachable_speed_mps=reachable,
+                         reachable_apogee_altitude_m=reachable_apogee,
+                         trajectory=trajectory, meshes=meshes,
                          phase_plan=plan, model=model, launch_angle_rad=launch_angle_rad(config),
                          payload_kg=mass - plan.final_dry_mass_kg
                          + config.vehicle.payload_mass_kg)

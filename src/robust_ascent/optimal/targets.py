@@ -34,14 +34,14 @@ def target_of(config: Config) -> Target:
     sin_gamma = math.sin(math.radians(target.flight_path_angle_deg))
     relative = target.velocity_frame == "relative"
 
-    def conditions(r: Any, v: Any, model: SymbolicModel, slack_mps: Any
+    def conditions(r: Any, v: Any, model: SymbolicModel, slack: Any
                    ) -> tuple[list[Any], list[float], list[float]]:
         unit_length = model.earth_radius_m
         unit_speed = math.sqrt(model.mu_m3ps2 / unit_length)
         velocity = model.relative_velocity(r, v) if relative else v
         radius = ca.norm_2(r)
         speed_now = ca.norm_2(velocity)
-        reach = speed if slack_mps is None else speed - slack_mps
+        reach = speed if slack is None else speed - slack * unit_speed
         rows = [(radius - model.earth_radius_m - altitude) / unit_length,
                 (speed_now - reach) / unit_speed,
                 ca.dot(r, velocity) / (radius * speed_now) - sin_gamma]
@@ -50,21 +50,37 @@ def target_of(config: Config) -> Target:
     return conditions
 
 
+def slack_bound(config: Config) -> float:
+    """The largest shortfall a target may take (its slack's unit, optimal.transcription): a
+    circular speed of speed, or of an orbit's apogee what brings it down to its perigee."""
+    orbit = config.mission.target.orbit
+    if orbit is None:
+        return 1.0
+    r_perigee, r_apogee = orbit.radii_m(config.earth.radius_m)
+    return max((r_apogee - r_perigee) / config.earth.radius_m, 0.0)
+
+
 def _orbit_conditions(orbit: OrbitTarget) -> Target:
-    def conditions(r: Any, v: Any, model: SymbolicModel, slack_mps: Any
+    def conditions(r: Any, v: Any, model: SymbolicModel, slack: Any
                    ) -> tuple[list[Any], list[float], list[float]]:
         mu = model.mu_m3ps2
         unit_length = model.earth_radius_m
         unit_h = math.sqrt(mu * unit_length)
-        semi_latus, eccentricity = orbit.conic(model.earth_radius_m)
+        # the apogee may fall short by the slack (Earth radii), the perigee held: the nearest
+        # reachable orbit of the same plane, perigee and line of apsides
+        r_perigee, r_apogee = orbit.radii_m(model.earth_radius_m)
+        if slack is not None:
+            r_apogee = r_apogee - slack * unit_length
+        eccentricity = (r_apogee - r_perigee) / (r_apogee + r_perigee)
+        semi_latus = 2.0 * r_apogee * r_perigee / (r_apogee + r_perigee)
         h = ca.cross(r, v)
-        h_target = math.sqrt(mu * semi_latus)
+        h_target = ca.sqrt(mu * semi_latus)
         normal = orbit.plane_normal()
         rows: list[Any] = []
         if normal is not None:
             rows.append((h - h_target * ca.DM(normal)) / unit_h)
         else:
-            rows.append((ca.sumsqr(h) - h_target ** 2) / unit_h ** 2)
+            rows.append((ca.sumsqr(h) - mu * semi_latus) / unit_h ** 2)
             if orbit.inclination_deg is not None:
                 cos_i = math.cos(math.radians(orbit.inclination_deg))
                 rows.append((h[2] - h_target * cos_i) / unit_h)
@@ -77,7 +93,6 @@ def _orbit_conditions(orbit: OrbitTarget) -> Target:
             rows.append(ca.dot(e_vec, ca.DM(p_dir)) - eccentricity)
             rows.append(ca.dot(e_vec, ca.DM(q_dir)))
         else:
-            r_perigee = semi_latus / (1.0 + eccentricity)
             rows.append((ca.norm_2(r) - r_perigee) / unit_length)
             rows.append(ca.dot(r, v) / unit_h)
         return [ca.vertcat(*rows)], [0.0], [0.0]

@@ -100,8 +100,9 @@ class Transcription:
 
 
 Target = Callable[[Any, Any, SymbolicModel, Any], tuple[list[Any], list[float], list[float]]]
-"""target(r_m, v_mps, model, speed_slack_mps) -> (expressions, lower, upper): the final
-conditions, scaled to order one; ``speed_slack_mps`` (None: none) is the shortfall in speed
+"""target(r_m, v_mps, model, slack) -> (expressions, lower, upper): the final conditions,
+scaled to order one; ``slack`` (None: none) is the dimensionless shortfall the target may take
+(optimal.targets: of speed in circular speeds, of apogee radius in Earth radii)
 a state target may take (the elastic form that finds the largest reachable speed)."""
 
 
@@ -111,7 +112,7 @@ class Collocation:
 
     def __init__(self, model: SymbolicModel, plan: PhasePlan, initial_state: np.ndarray,
                  target: Target, limits: PathLimits, mesh: list[np.ndarray], degree: int = 3,
-                 speed_slack: bool = False, smoothing: float = 0.0) -> None:
+                 slack_bound: float | None = None, smoothing: float = 0.0) -> None:
         self.model = model
         self.plan = plan
         self.initial_state = np.asarray(initial_state, dtype=float)
@@ -119,7 +120,7 @@ class Collocation:
         self.limits = limits
         self.mesh = [np.asarray(m, dtype=float) / float(np.sum(m)) for m in mesh]
         self.degree = int(degree)
-        self.speed_slack = speed_slack
+        self.slack_bound = slack_bound
         self.smoothing = float(smoothing)
         radius = model.earth_radius_m
         self.scales = Scales(radius, math.sqrt(model.mu_m3ps2 / radius), plan.liftoff_mass_kg)
@@ -174,9 +175,9 @@ class Collocation:
         tf = ca.MX.sym("tf")
         add_variable(tf, 0.0, 2.0 * plan.max_final_time_s / s.time_s)
         slack = None
-        if self.speed_slack:
-            slack = ca.MX.sym("speed_slack")
-            add_variable(slack, 0.0, 1.0)
+        if self.slack_bound is not None:
+            slack = ca.MX.sym("target_slack")
+            add_variable(slack, 0.0, self.slack_bound)
 
         def time_of(affine: Any) -> Any:
             if affine is None:
@@ -230,8 +231,7 @@ class Collocation:
         assert final is not None
         r_f = final[0:3] * s.length_m
         v_f = final[3:6] * s.speed_mps
-        expressions, lo, hi = self.target(r_f, v_f, self.model, slack * s.speed_mps
-                                          if slack is not None else None)
+        expressions, lo, hi = self.target(r_f, v_f, self.model, slack)
         for e, a, b in zip(expressions, lo, hi, strict=True):
             add_constraint(e, a, b)
         objective = -final[6]
@@ -269,6 +269,7 @@ class Collocation:
 
 
 SLACK_WEIGHT = 100.0
-"""The price of a unit of scaled speed shortfall against a unit of scaled final mass: far
-above the true exchange rate (about m_f / m_0 times the circular speed over Isp g0, below 1),
-so the slack is zero wherever the target can be reached (an exact penalty)."""
+"""The price of a unit of target slack (a circular speed of speed, an Earth radius of apogee)
+against a unit of scaled final mass: far above the true exchange rate (for speed about m_f / m_0
+times the circular speed over Isp g0, below 1; for apogee less), so the slack is zero wherever
+the target can be reached (an exact penalty)."""
