@@ -38,6 +38,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
+from robust_ascent.physics.orbit import inertial_velocity, to_inertial
 from robust_ascent.physics.state import (
     ENV_ATMOSPHERE_SPACING_M,
     ENV_EARTH_RADIUS_M,
@@ -312,12 +313,12 @@ def local_vertical(r: Symbolic) -> Symbolic:
 
 
 def inertial_from_earth_fixed(position_m: np.ndarray, velocity_rel_mps: np.ndarray,
-                              angle_rad: float, rotation_rate_radps: float
+                              angle_rad: Any, rotation_rate_radps: float
                               ) -> tuple[np.ndarray, np.ndarray]:
-    """An Earth-fixed position and Earth-relative velocity as inertial position and velocity,
-    the inertial frame turned by ``angle_rad`` about z from the Earth-fixed one."""
-    w = np.array([0.0, 0.0, rotation_rate_radps])
-    v_inertial = np.asarray(velocity_rel_mps) + np.cross(w, position_m)
-    c, s = math.cos(angle_rad), math.sin(angle_rad)
-    turn = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-    return turn @ np.asarray(position_m), turn @ v_inertial
+    """Earth-fixed positions and Earth-relative velocities ((3,) or (N, 3)) as inertial ones,
+    the inertial frame turned by ``angle_rad`` about z from the Earth-fixed one
+    (physics.orbit's ``inertial_velocity`` and ``to_inertial``)."""
+    position = np.asarray(position_m, dtype=float)
+    velocity = inertial_velocity(position, np.asarray(velocity_rel_mps, dtype=float),
+                                 rotation_rate_radps)
+    return to_inertial(position, velocity, np.asarray(angle_rad, dtype=float))

@@ -36,7 +36,7 @@ from robust_ascent.optimal.transcription import (
 )
 from robust_ascent.optimal.watch import SettledWatch
 from robust_ascent.physics.orbit import local_frame
-from robust_ascent.plan import compile_plan
+from robust_ascent.plan import ElementArrays, compile_plan
 from robust_ascent.simulate import fly
 
 LOAD_LIMIT_SMOOTHING = 3e-6
@@ -183,14 +183,9 @@ def _guess_flight(config: Config) -> tuple[dict[str, np.ndarray], float]:
     chi = psi + np.radians(table["yaw_deg"])
     axis_h = np.cos(chi)[:, None] * east + np.sin(chi)[:, None] * north
     axis = np.cos(theta)[:, None] * axis_h + np.sin(theta)[:, None] * up
-    position = np.empty((t.size, 3))
-    velocity = np.empty((t.size, 3))
-    thrust_axis = np.empty((t.size, 3))
-    for i in range(t.size):
-        turn = angle + omega * t[i]
-        position[i], velocity[i] = inertial_from_earth_fixed(radius[i] * up[i], v_rel[i], turn,
-                                                             omega)
-        thrust_axis[i], _ = inertial_from_earth_fixed(axis[i], np.zeros(3), turn, 0.0)
+    turn = angle + omega * t
+    position, velocity = inertial_from_earth_fixed(radius[:, None] * up, v_rel, turn, omega)
+    thrust_axis, _ = inertial_from_earth_fixed(axis, np.zeros_like(axis), turn, 0.0)
     t1 = (float(plan.designs[0, law.design_names.index("t1_s")])
           if "t1_s" in law.design_names else float("nan"))
     return ({"time_s": t, "position_m": position, "velocity_mps": velocity,
@@ -207,8 +202,8 @@ def initial_state(config: Config) -> np.ndarray:
                                   math.sin(lat)])
     r, v = inertial_from_earth_fixed(position, np.zeros(3), launch_angle_rad(config),
                                      config.earth.rotation_rate_radps)
-    el_mass = sum(e.gross_mass_kg for e in config.vehicle.elements)
-    return np.concatenate([r, v, [el_mass + config.vehicle.payload_mass_kg]])
+    mass = float(ElementArrays.nominal(config, 1).liftoff_mass_kg[0])
+    return np.concatenate([r, v, [mass]])
 
 
 def _share(total: int, durations: np.ndarray, floor: int) -> list[int]:
