@@ -70,6 +70,9 @@ def cmd_optimal(args: argparse.Namespace) -> int:
         print(json.dumps(data, indent=2))
     else:
         print(_text(data, cfg))
+    if result.status == "interrupted":
+        print(f"interrupted: {result.message}", file=sys.stderr)
+        return 130
     if result.status == "failed":
         # the last converged mesh's answer was printed (and written): not a converged one
         print(f"error: {result.message}", file=sys.stderr)

@@ -13,8 +13,11 @@ flight-path angle (``reachable``).
 from __future__ import annotations
 
 import math
+import signal
+import threading
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -120,7 +123,7 @@ class OptimalResult:
     time_s, position_m (n, 3) and velocity_mps (n, 3) inertial, mass_kg, thrust_axis (n, 3)
     (the unit thrust direction, inertial), phase (index)."""
 
-    status: str  # "optimal", "unreachable" or "failed"
+    status: str  # "optimal", "unreachable", "failed" or "interrupted"
     message: str
     final_mass_kg: float
     final_time_s: float
@@ -138,6 +141,26 @@ class OptimalResult:
     @property
     def ok(self) -> bool:
         return self.status == "optimal"
+
+
+@contextmanager
+def _sigint_seen() -> Iterator[list[bool]]:
+    """A list that holds True once Ctrl-C came during the block (which still raises
+    KeyboardInterrupt where it lands, as Python's own handler does). Main thread only."""
+    seen: list[bool] = []
+    if threading.current_thread() is not threading.main_thread():
+        yield seen
+        return
+
+    def handler(signum: int, frame: Any) -> None:
+        seen.append(True)
+        raise KeyboardInterrupt
+
+    previous = signal.signal(signal.SIGINT, handler)
+    try:
+        yield seen
+    finally:
+        signal.signal(signal.SIGINT, previous)
 
 
 def _smoothing(settings: OptimalSettings) -> float:
@@ -344,8 +367,16 @@ def solve_optimal(config: Config, settings: OptimalSettings | None = None,
                       "sb": "yes", "mu_strategy": "adaptive"}})
         x_init = _initial_values(col, tr, source, t1, tf)
         built = time.perf_counter()
-        answer = solver(x0=x_init, lbx=tr.lower_x, ubx=tr.upper_x, lbg=tr.lower_g,
-                        ubg=tr.upper_g)
+        with _sigint_seen() as interrupted:
+            answer = solver(x0=x_init, lbx=tr.lower_x, ubx=tr.upper_x, lbg=tr.lower_g,
+                            ubg=tr.upper_g)
+        if interrupted:
+            # CasADi takes the KeyboardInterrupt and returns: keep the meshes before this one
+            if best is None:
+                raise KeyboardInterrupt
+            status = "interrupted"
+            message = f"interrupted on mesh {refinement + 1}; the answer is mesh {refinement}'s"
+            break
         stats = solver.stats()
         solved = time.perf_counter()
         solution = np.asarray(answer["x"]).ravel()
