@@ -104,10 +104,15 @@ def test_closed_loop_pitch_by_hand():
 # --- the registry -----------------------------------------------------------------------------
 def test_every_law_declares_its_design_once(config):
     assert list(LAWS) == ["paper", "paper-final-pitch", "linear-tangent", "closed-loop",
-                          "closed-loop-tabulated"]
+                          "closed-loop-tabulated", "tabulated"]
     assert LAWS["paper"].design_names == ("t1_s", "tf_s", "theta1_deg")
     assert LAWS["closed-loop"].design_names == ("t1_s", "theta1_deg")
+    assert LAWS["tabulated"].design_names == ()
     for law in LAWS.values():
+        if law.required_settings:  # its table is the design: tests/test_tabulated.py
+            with pytest.raises(DesignError, match=r"guidance\.steering"):
+                law.validate(law.as_designs(law.basic_design(config)), config)
+            continue
         lower, upper = law.default_bounds()
         assert len(lower) == len(upper) == law.size
         assert law.check_bounds(lower, upper, config) is None  # the defaults all fly

@@ -44,12 +44,13 @@ DEFERRED_WITHIN = {
     "robust_ascent.entry": ("robust_ascent.cli",),
     "robust_ascent": ("robust_ascent.config", "robust_ascent.simulate"),
     "robust_ascent.cli.optimal": ("robust_ascent.optimal", "robust_ascent.report.optimal"),
+    "robust_ascent.studies.bound": ("robust_ascent.optimal",),
 }
 """The package's own modules a function may defer, with a "# deferred" comment: the entry
 point loads the command only once it has taken Ctrl-C, the package's face, which every
 command imports first, loads load_config and simulate on their first use (PEP 562), and
-``ascent optimal`` loads the optimal-control modules (and with them CasADi, an optional
-extra) only when it runs."""
+``ascent optimal`` and the reproduction's optimal-control bound load the optimal-control
+modules (and with them CasADi, an optional extra) only when they run."""
 PLATFORM_OPTIONAL = ("fcntl",)
 """Standard modules missing on some platforms: imported where their absence is handled (with
 any comment saying so)."""

@@ -19,7 +19,7 @@ pytest.importorskip("casadi")
 
 from robust_ascent.cli import main
 from robust_ascent.config import load_config, with_law
-from robust_ascent.optimal.output import history, summary
+from robust_ascent.optimal.output import history, replay, summary
 from robust_ascent.optimal.solve import solve_optimal
 from robust_ascent.physics.orbit import orbit_elements
 from robust_ascent.simulate import simulate
@@ -90,6 +90,16 @@ def test_paper_vehicle_optimum_keeps_the_alpha_limit() -> None:
     flown = simulate(with_law(config, "closed-loop-tabulated"), [list(design.values())])
     assert flown.reached()[0]
     assert 158_492.3 < flown.mass_kg[0] < result.final_mass_kg
+    # the whole optimum replayed open loop by the kernel (the tabulated law) misses the
+    # target by less than 100 m and 0.5 m/s (the bound; measured 8.8 m, 3e-4 m/s:
+    # the collocation's own discretisation error, the two models agreeing to 1 m)
+    replayed, entry = replay(config, result, table)
+    assert replayed is not None and entry["status"] == "ok" and entry["reached"]
+    assert abs(entry["misses"]["altitude_m"]) < 100.0
+    assert abs(entry["misses"]["speed_mps"]) < 0.5
+    assert abs(entry["misses"]["flight_path_angle_deg"]) < 0.01
+    # an open-loop flight to the same final time burns the same propellant
+    assert entry["final_mass_kg"] == pytest.approx(result.final_mass_kg, abs=1e-3)
 
 
 def test_unreachable_speed_is_reported_with_the_largest_reachable() -> None:
@@ -114,14 +124,22 @@ def test_command_writes_its_outputs(tmp_path, capsys) -> None:
     assert code == 0
     printed = json.loads(capsys.readouterr().out)
     assert sorted(p.name for p in out.iterdir() if not p.name.startswith(".")) == [
-        "history.csv", "optimal.json",
-        "optimal.png"]
+        "history.csv", "optimal.json", "optimal.png", "replay.toml"]
     written = json.loads((out / "optimal.json").read_text())
     assert written["final_mass_kg"] == printed["final_mass_kg"]
     assert math.isclose(written["final_mass_kg"], BETTS_FINAL_MASS_KG, rel_tol=1e-4)
     assert {"status", "constraints", "mesh", "orbit", "final", "phases"} <= set(written)
     header = (out / "history.csv").read_text().splitlines()[0].split(",")
     assert header[:3] == ["time_s", "phase", "altitude_m"]
+    # the replay: its config reloads and flies the optimum's steering open loop; this
+    # optimum is free from lift-off, which the kernel's 0.2 s vertical rise is not, and the
+    # note says so (its miss measured 49 m and 0.5 m/s: 0.2 m with the rise in both)
+    entry = written["replay"]
+    assert entry["config"] == "replay.toml" and "vertical rise" in entry["note"]
+    replayed = load_config(out / "replay.toml")
+    assert replayed.guidance.law == "tabulated"
+    flown = simulate(replayed, np.zeros((1, 0)))
+    assert flown.mass_kg[0] == pytest.approx(entry["final_mass_kg"], rel=1e-12)
 
 
 @pytest.mark.parametrize("args, words", [

@@ -63,6 +63,28 @@ def test_every_artifact_exists_and_parses(quick_run):
         assert not (quick_run / name).exists(), name  # a repeat is not drawn
 
 
+def test_the_optimal_control_bound_and_the_gaps(quick_run):
+    """Each closed-loop design's gap to the two bounds (studies.bound), CasADi installed by
+    the test command: a bound is an upper bound (at the quick mesh's 20 kg, well inside the
+    gaps of hundreds of kg), and the envelope is the deterministic optimum's own peaks."""
+    rows = json.loads((quick_run / "table_bound.json").read_text())
+    guided = {r["design"]: r for r in json.loads((quick_run / "table_guided.json").read_text())}
+    assert [r["design"] for r in rows] == ["deterministic", "robust", "reliability"]
+    for row in rows:
+        assert row["final_mass_kg"] == pytest.approx(1e3 * guided[row["design"]]["final_mass_t"])
+        for bound in ("alpha", "envelope"):
+            if row[f"within_{bound}"]:
+                assert row[f"gap_{bound}_kg"] > 20.0
+    assert rows[0]["within_envelope"]
+    table = (quick_run / "table_bound.md").read_text().split("\n\n")
+    for block in table:  # two well-formed tables
+        lines = block.strip().splitlines()
+        assert all(line.replace("\\|", "").count("|") ==
+                   lines[0].replace("\\|", "").count("|") for line in lines)
+    report = (quick_run / "report.md").read_text()
+    assert "## The optimal-control bound" in report and "gap to envelope" in report
+
+
 def test_report_html_images_decode(quick_run):
     page = (quick_run / "report.html").read_text()
     images = re.findall(r'src="data:image/png;base64,([A-Za-z0-9+/=]+)"', page)

@@ -21,6 +21,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+from scipy.interpolate import CubicSpline
 
 from robust_ascent.errors import DesignError
 from robust_ascent.flight_end import FLIGHT_ENDS, target_energy
@@ -81,6 +82,8 @@ class GuidanceLaw:
     """Re-solved on a guidance cycle (physics.guidance.runs_guidance_cycle names its code): the
     plan gives it the nominal vehicle's burns."""
     needs_inertial_target: bool = False
+    required_settings: tuple[str, ...] = ()
+    """Settings the law cannot fly without (the configuration says so when one is missing)."""
     summary: str = ""
 
     @property
@@ -100,6 +103,8 @@ class GuidanceLaw:
 
     def describe_design(self, row: Any) -> str:
         """'t1 = 153.54 s, tf = 365.49 s, theta1 = 25.34 deg' for titles and tables."""
+        if not self.variables:
+            return "no design variables"
         return ", ".join(f"{v.name.rsplit('_', 1)[0]} = {float(x):g} {v.unit}"
                          for v, x in zip(self.variables, row, strict=True))
 
@@ -185,12 +190,17 @@ class GuidanceLaw:
             parameters=_padded(self._parameters(x, config), self.name),
             pitch_events_s=self._pitch_events_s(x, config),
             staging_time_s=self._staging_time_s(x, config),
-            final_time_s=self._final_time_s(x),
+            final_time_s=self._final_time_s(x, config),
             cutoff=np.ascontiguousarray(self._cutoff(x, config)))
 
     def kernel_code(self, config: Any) -> int:
         """The kernel's code for this law flown with ``config`` (physics.guidance)."""
         return self.code
+
+    def steering_rows(self, config: Any) -> np.ndarray:
+        """The batch's steering table (physics.guidance.STEER_*): one row of zeros for a law
+        that flies none."""
+        return np.zeros((1, kernel.STEERING_COLUMNS))
 
     def _parameters(self, designs: np.ndarray, config: Any) -> np.ndarray:
         """(N, P) the kernel's parameter rows (physics.guidance)."""
@@ -213,7 +223,7 @@ class GuidanceLaw:
                               "the law a _staging_time_s")
         return np.full(designs.shape[0], np.inf)
 
-    def _final_time_s(self, designs: np.ndarray) -> np.ndarray | None:
+    def _final_time_s(self, designs: np.ndarray, config: Any) -> np.ndarray | None:
         """tf of the pitch program (its tf_s), or None where the law has none: the flight
         then ends at the last engine stop, or at its cut-off."""
         if "tf_s" not in self.design_names:
@@ -496,6 +506,94 @@ class ClosedLoopTabulated(ClosedLoop):
         t1 = self._t1(designs)
         nodes = np.stack([t0 + f * (t1 - t0) for f in _ARC_FRACTIONS], axis=1)
         return np.column_stack([super()._pitch_events_s(designs, config), nodes])
+
+
+def steering_table_rows(time_s: Any, pitch_deg: Any, azimuth_deg: Any,
+                        interpolation: str = "cubic") -> np.ndarray:
+    """The kernel's steering rows (physics.guidance.STEER_*) of a pitch and azimuth table:
+    each run of times between jumps (a time given twice) interpolated on its own, by a
+    not-a-knot cubic spline (scipy's CubicSpline; a line through two points, a parabola
+    through three) or linearly. The azimuth (from north towards east, deg) becomes the
+    kernel's (from east towards north, rad)."""
+    t = np.asarray(time_s, dtype=float)
+    values = np.stack([np.radians(np.asarray(pitch_deg, dtype=float)),
+                       np.radians(90.0 - np.asarray(azimuth_deg, dtype=float))])
+    jumps = np.flatnonzero(np.diff(t) == 0.0) + 1
+    rows = []
+    for run in np.split(np.arange(t.size), jumps):
+        tr = t[run]
+        block = np.zeros((run.size - 1, kernel.STEERING_COLUMNS))
+        block[:, kernel.STEER_START] = tr[:-1]
+        block[:, kernel.STEER_END] = tr[1:]
+        for column, y in ((kernel.STEER_PITCH, values[0, run]),
+                          (kernel.STEER_AZIMUTH, values[1, run])):
+            if interpolation == "cubic":
+                coefficients = CubicSpline(tr, y, bc_type="not-a-knot").c
+            else:
+                coefficients = np.zeros((4, run.size - 1))
+                coefficients[2] = np.diff(y) / np.diff(tr)
+                coefficients[3] = y[:-1]
+            block[:, column:column + 4] = coefficients.T
+        rows.append(block)
+    return np.ascontiguousarray(np.concatenate(rows))
+
+
+@registered
+class Tabulated(GuidanceLaw):
+    """Open loop: the thrust's pitch and azimuth tabulated against time
+    (``guidance.steering``, a SteeringTable), flown with yaw from the end of the vertical
+    rise; no design variables. The flight ends at the table's last time; elements with
+    separation = "t1" leave at the table's t1_s. An optimum of ``ascent optimal``, replayed
+    (and dispersed by ``ascent montecarlo``), is its purpose."""
+
+    name = "tabulated"
+    code = kernel.TABULATED
+    variables: tuple[DesignVariable, ...] = ()
+    settings = ("steering",)
+    required_settings = ("steering",)
+    summary = "open loop: pitch and azimuth tabulated against time (an optimum, replayed)"
+
+    @staticmethod
+    def _table(config: Any) -> Any:
+        table = config.guidance.steering
+        if table is None:
+            raise DesignError("law 'tabulated' flies guidance.steering, which this "
+                              "configuration does not give")
+        return table
+
+    def validate(self, designs: np.ndarray, config: Any) -> None:
+        super().validate(designs, config)
+        table = self._table(config)
+        limit = config.numerics.max_flight_time_s
+        if table.time_s[-1] > limit:
+            raise DesignError(f"guidance.steering ends at {table.time_s[-1]:g} s, after "
+                              f"numerics.max_flight_time_s = {limit:g} s: raise that limit")
+
+    def steering_rows(self, config: Any) -> np.ndarray:
+        table = self._table(config)
+        return steering_table_rows(table.time_s, table.pitch_deg, table.azimuth_deg,
+                                   table.interpolation)
+
+    def _parameters(self, designs: np.ndarray, config: Any) -> np.ndarray:
+        return np.zeros((designs.shape[0], 0))
+
+    def _pitch_events_s(self, designs: np.ndarray, config: Any) -> np.ndarray:
+        """t0, the table's ends and its jumps."""
+        t = np.asarray(self._table(config).time_s, dtype=float)
+        jumps = t[1:][np.diff(t) == 0.0]
+        times = np.concatenate([[config.mission.vertical_rise_s, t[0], t[-1]], jumps])
+        return np.tile(times, (designs.shape[0], 1))
+
+    def _staging_time_s(self, designs: np.ndarray, config: Any) -> np.ndarray:
+        t1 = self._table(config).t1_s
+        staged = [e.name for e in config.vehicle.elements if e.separation == "t1"]
+        if t1 is None and staged:
+            raise DesignError(f"element '{staged[0]}' separates at t1: give guidance.steering's "
+                              "t1_s (the time it separates)")
+        return np.full(designs.shape[0], np.inf if t1 is None else t1)
+
+    def _final_time_s(self, designs: np.ndarray, config: Any) -> np.ndarray | None:
+        return np.full(designs.shape[0], self._table(config).time_s[-1])
 
 
 def law_named(name: str) -> GuidanceLaw:

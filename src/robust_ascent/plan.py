@@ -176,8 +176,8 @@ def compile_plan(
     )
     return FlightPlan(law=law, designs=x, elements=el, separation_s=separation,
                       trajectories=trajectories, segments=segments, burns=burns,
-                      tables=_tables(config, aero), numerics=kernel_numerics(config.numerics,
-                                                                              step_s))
+                      tables=_tables(config, aero, law.steering_rows(config)),
+                      numerics=kernel_numerics(config.numerics, step_s))
 
 
 def _initial_states(config: Config, el: ElementArrays, azimuth_deg: np.ndarray) -> np.ndarray:
@@ -193,8 +193,9 @@ def _initial_states(config: Config, el: ElementArrays, azimuth_deg: np.ndarray) 
     return initial
 
 
-def _tables(config: Config, aero: AeroTable) -> state.Tables:
-    """What every trajectory of the batch shares: Earth, reference area, atmosphere, aero."""
+def _tables(config: Config, aero: AeroTable, steering: np.ndarray) -> state.Tables:
+    """What every trajectory of the batch shares: Earth, reference area, atmosphere, aero,
+    and the law's steering table (GuidanceLaw.steering_rows)."""
     earth = config.earth
     if earth.atmosphere == "exponential":
         atm, spacing = exponential_table(earth.sea_level_density_kgpm3, earth.scale_height_m,
@@ -214,7 +215,8 @@ def _tables(config: Config, aero: AeroTable) -> state.Tables:
     env[state.ENV_Q_ALPHA_MAX_PARAD] = (math.inf if limits.max_q_alpha_kpa_deg is None
                                         else 1000.0 * math.radians(limits.max_q_alpha_kpa_deg))
     cubic = config.vehicle.aerodynamics.mach_interpolation == "pchip"
-    return state.Tables(env=env, atm=atm, **aero.kernel_fields(cubic))
+    return state.Tables(env=env, atm=atm, **aero.kernel_fields(cubic),
+                        steering=np.ascontiguousarray(steering, dtype=float))
 
 
 def kernel_numerics(numerics: Numerics, step_s: float | None = None) -> flight.Numerics:

@@ -149,7 +149,8 @@ def _write_results(mc: Any, cfg: Any, out: Path, partial: Path, overwrite: bool)
 
 
 def _print_montecarlo(summary: dict[str, Any]) -> None:
-    design = ", ".join(f"{k} = {v:g}" for k, v in summary["design"].items())
+    design = (", ".join(f"{k} = {v:g}" for k, v in summary["design"].items())
+              or "no design variables")
     table = Table(
         title=f"Monte Carlo, {summary['law']}: {design}; {summary['samples']} samples "
         f"({summary['sampler']}, seed {summary['seed']}), {summary['failed']} failed"

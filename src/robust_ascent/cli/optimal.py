@@ -11,6 +11,7 @@ from pathlib import Path
 from pydantic import ValidationError
 
 from robust_ascent.cli.common import check_out, load_cli_config, write_out
+from robust_ascent.config.io import config_to_toml
 from robust_ascent.errors import ConfigError
 
 LIMIT_FLAGS = (("max_alpha", "max_alpha_deg"), ("max_q", "max_dynamic_pressure_kpa"),
@@ -22,9 +23,15 @@ def cmd_optimal(args: argparse.Namespace) -> int:
     if importlib.util.find_spec("casadi") is None:
         raise ConfigError("ascent optimal needs CasADi: pip install 'robust-ascent[optimal]'")
     # deferred: these load CasADi
-    from robust_ascent.optimal.output import history, summary, write_history_csv
-    from robust_ascent.optimal.solve import solve_optimal
-    from robust_ascent.report.optimal import plot_optimum
+    from robust_ascent.optimal.output import (
+        REPLAY_FILE,
+        history,
+        replay,
+        summary,
+        write_history_csv,
+    )
+    from robust_ascent.optimal.solve import solve_optimal  # deferred: CasADi
+    from robust_ascent.report.optimal import plot_optimum  # deferred: CasADi
 
     cfg = load_cli_config(args)
     update = {field: getattr(args, flag) for flag, field in LIMIT_FLAGS
@@ -57,6 +64,7 @@ def cmd_optimal(args: argparse.Namespace) -> int:
     result = solve_optimal(cfg, progress=progress)
     table = history(result)
     data = summary(result, cfg, table)
+    replayed, data["replay"] = replay(cfg, result, table)
     if args.out is not None:
         title = f"{cfg.vehicle.name}: optimal ascent, {result.final_mass_kg:,.1f} kg"
 
@@ -64,6 +72,8 @@ def cmd_optimal(args: argparse.Namespace) -> int:
             (folder / "optimal.json").write_text(json.dumps(data, indent=2) + "\n")
             write_history_csv(table, folder / "history.csv")
             plot_optimum(table, folder / "optimal.png", title)
+            if replayed is not None:
+                (folder / REPLAY_FILE).write_text(config_to_toml(replayed))
 
         write_out(args, write)
     if args.json:
@@ -106,6 +116,15 @@ def _text(data: dict, cfg) -> str:
             f" (limit {entry['limit']:g})" if entry["limit"] is not None else "")
         loads.append(f"{name} {entry['max']:.3f}{mark}")
     lines.append("peaks after the rise: " + ", ".join(loads))
+    flown = data["replay"]
+    if "error" in flown:
+        lines.append(f"replay in the kernel: not flown ({flown['error']})")
+    else:
+        misses = flown["misses"] or {}
+        lines.append("replayed open loop in the kernel (tabulated law): " + flown["status"]
+                     + ", misses " + ", ".join(f"{k} {v:+.4g}" for k, v in misses.items()))
+        if "note" in flown:
+            lines.append(f"  ({flown['note']})")
     mesh = data["mesh"]
     lines.append("mesh: " + "; ".join(f"{sum(m['intervals'])} intervals -> "
                                       f"{m['final_mass_kg']:,.2f} kg ({m['status']}, "

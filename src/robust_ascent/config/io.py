@@ -118,12 +118,12 @@ def with_law(config: Config, name: str) -> Config:
     a whole (the target, the basic design and the law must fit), a one-line ConfigError if not.
     """
     law_named(name)
-    guidance = config.guidance.with_law(name)
-    if guidance is config.guidance:
-        return config
-    data = config.toml_data()
-    data["guidance"] = guidance.model_dump(exclude_unset=True)
     try:
+        guidance = config.guidance.with_law(name)
+        if guidance is config.guidance:
+            return config
+        data = config.toml_data()
+        data["guidance"] = guidance.model_dump(exclude_unset=True)
         return type(config).model_validate(data, strict=False)
     except ValidationError as exc:
         raise ConfigError(f"law '{name}': {describe_validation_error(exc, model=Config)}") \

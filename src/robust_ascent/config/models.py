@@ -419,13 +419,68 @@ LAW_SETTINGS = all_law_settings()
 """The laws' own fields of ``[guidance]`` (each law names its own: GuidanceLaw.settings)."""
 
 
+MAX_STEERING_POINTS = 100_000
+
+
+class SteeringTable(_Strict):
+    """The tabulated law's steering (``[guidance.steering]``): the thrust's pitch above the
+    local horizontal and its azimuth (from north towards east, as the launch azimuth) against
+    time after lift-off, flown open loop from the end of the vertical rise; before the
+    table's first time its first values, after its last time its last values. The flight ends
+    at the table's last time (with ``mission.flight_end = "tf"``: the engines cut there).
+    A time given twice marks a jump: the rows before it end there and those after start
+    there, interpolated apart (``interpolation``: a cubic spline through each run of rows,
+    not-a-knot, or linear). The optimal-control solve writes one from its optimum
+    (robust_ascent.optimal.output.replay_config)."""
+
+    time_s: list[float] = Field(min_length=2, max_length=MAX_STEERING_POINTS)
+    pitch_deg: list[float] = Field(min_length=2, max_length=MAX_STEERING_POINTS)
+    azimuth_deg: list[float] = Field(min_length=2, max_length=MAX_STEERING_POINTS)
+    interpolation: Literal["cubic", "linear"] = "cubic"
+    t1_s: float | None = Field(
+        None, ge=0, le=MAX_EVENT_TIME_S, description="s: when the elements with separation = "
+        "\"t1\" separate (needed where the vehicle has such elements)")
+
+    @model_validator(mode="after")
+    def _a_table(self) -> SteeringTable:
+        n = len(self.time_s)
+        for name in ("pitch_deg", "azimuth_deg"):
+            if len(getattr(self, name)) != n:
+                raise ValueError(f"{name} has {len(getattr(self, name))} values and time_s "
+                                 f"{n}: give one per time")
+        for name in ("time_s", "pitch_deg", "azimuth_deg"):
+            values = getattr(self, name)
+            bad = next((i for i, v in enumerate(values) if not math.isfinite(v)), None)
+            if bad is not None:
+                raise ValueError(f"{name}[{bad}] is {values[bad]}: give finite numbers")
+        times = self.time_s
+        if times[0] < 0:
+            raise ValueError(f"time_s[0] = {times[0]:g} s: times are after lift-off (>= 0)")
+        for i in range(1, n):
+            if times[i] < times[i - 1]:
+                raise ValueError(f"time_s[{i}] = {times[i]:g} s is before time_s[{i - 1}] = "
+                                 f"{times[i - 1]:g} s: give the times in order")
+            if i > 1 and times[i] == times[i - 1] == times[i - 2]:
+                raise ValueError(f"time_s[{i}] = {times[i]:g} s is given three times: a time "
+                                 "repeats at most once (a jump)")
+        if times[1] == times[0] or times[-1] == times[-2]:
+            raise ValueError("time_s repeats its first or last time: a jump needs rows on "
+                             "both sides")
+        bad = next((i for i, v in enumerate(self.pitch_deg) if abs(v) > 90.0), None)
+        if bad is not None:
+            raise ValueError(f"pitch_deg[{bad}] = {self.pitch_deg[bad]:g}: must be within "
+                             "-90 and 90 deg")
+        return self
+
+
 class Guidance(_Strict):
     """The guidance law (robust_ascent.guidance) and its settings; docs/model.md, "Guidance".
 
     ``design`` is the design flown when none is given, keyed by the law's design names
     (default: the mission's basic design, as far as the law shares its variables). The other
     fields are the settings of the law that names them (``GuidanceLaw.settings``):
-    ``cycle_s``, ``terminal_freeze_s`` and ``handover_delay_s`` belong to 'closed-loop'.
+    ``cycle_s``, ``terminal_freeze_s`` and ``handover_delay_s`` belong to 'closed-loop',
+    ``steering`` (SteeringTable) to 'tabulated', which needs it.
     """
 
     law: LawName = "paper"
@@ -445,10 +500,17 @@ class Guidance(_Strict):
         "(PEG's form); 'integrated': sin(theta) = A + B t, gravity integrated along the "
         "predicted path (UPFG's form: continuous across staging; for upper stages of low "
         "thrust-to-weight) (closed-loop)")
+    steering: SteeringTable | None = Field(
+        None, description="the thrust's pitch and azimuth against time (tabulated)")
 
     @model_validator(mode="after")
     def _settings_of_the_law(self) -> Guidance:
         law = LAWS[self.law]
+        missing = [n for n in law.required_settings if getattr(self, n) is None]
+        if missing:
+            raise ValueError(f"guidance.{missing[0]} is missing: law '{self.law}' cannot fly "
+                             f"without it (give [guidance.{missing[0]}]; an optimal-control "
+                             "solve writes one in its replay.toml)")
         foreign = [n for n in LAW_SETTINGS
                    if n in self.model_fields_set and n not in law.settings]
         if foreign:

@@ -3,8 +3,10 @@
 The collocation solution is inertial Cartesian (optimal.model); the history turns it into the
 quantities the other commands report: altitude, Earth-relative and inertial speed and
 flight-path angle, heading, longitude and latitude (Earth-fixed), and the attitude: pitch
-(the axis above the local horizontal), yaw (the axis's azimuth less the velocity's), angle of
-attack, q, q |alpha| and the axial acceleration, all at the collocation points.
+(the axis above the local horizontal), yaw (the axis's azimuth less the velocity's), the
+axis's azimuth, angle of attack, q, q |alpha| and the axial acceleration, all at the
+collocation points; and the optimum's steering as the tabulated law's table, which replays it
+in the kernel (``replay_config``).
 """
 
 from __future__ import annotations
@@ -16,10 +18,13 @@ from typing import Any
 
 import casadi as ca
 import numpy as np
+from scipy.interpolate import CubicSpline
 
+from robust_ascent.errors import ConfigError
 from robust_ascent.guidance import law_named
 from robust_ascent.optimal.solve import OptimalResult
 from robust_ascent.physics.orbit import orbit_elements
+from robust_ascent.simulate import simulate
 
 ALPHA_MIN_Q_PA = 100.0
 """The reported peak angle of attack is taken where q is at least this (at lift-off from rest
@@ -27,7 +32,7 @@ the angle is undefined; the limit itself holds everywhere after the rise)."""
 HISTORY_COLUMNS = (
     "time_s", "phase", "altitude_m", "relative_speed_mps", "inertial_speed_mps",
     "relative_flight_path_angle_deg", "inertial_flight_path_angle_deg", "heading_deg",
-    "longitude_deg", "latitude_deg", "mass_kg", "pitch_deg", "yaw_deg",
+    "longitude_deg", "latitude_deg", "mass_kg", "pitch_deg", "yaw_deg", "thrust_azimuth_deg",
     "angle_of_attack_deg", "dynamic_pressure_pa", "q_alpha_kpa_deg", "axial_acceleration_g")
 
 
@@ -76,6 +81,7 @@ def history(result: OptimalResult) -> dict[str, np.ndarray]:
         "longitude_deg": np.degrees(np.arctan2(y_e, x_e)),
         "latitude_deg": np.degrees(np.arcsin(np.clip(r[:, 2] / radius, -1.0, 1.0))),
         "mass_kg": tr["mass_kg"], "pitch_deg": np.degrees(pitch), "yaw_deg": np.degrees(yaw),
+        "thrust_azimuth_deg": (90.0 - np.degrees(chi)) % 360.0,
         "angle_of_attack_deg": alpha_deg, "dynamic_pressure_pa": loads[:, 1],
         "q_alpha_kpa_deg": loads[:, 1] * alpha_deg / 1e3,
         "axial_acceleration_g": loads[:, 3],
@@ -190,6 +196,86 @@ def first_arc_design(result: OptimalResult, config: Any, table: dict[str, np.nda
             at = t0 + k * (t1 - t0) / (len(law.design_names) - 1)
             design[name] = float(np.interp(at, time_s[keep], table["pitch_deg"][keep]))
     return design
+
+
+REPLAY_FILE = "replay.toml"
+"""The replay's configuration, as ``ascent optimal --out`` writes it beside the optimum."""
+VERTICAL_AXIS_COS = 1e-6
+"""An axis within this (cosine of its pitch) of the vertical has no azimuth to speak of: the
+table takes its neighbour's."""
+
+
+def steering_table(result: OptimalResult, table: dict[str, np.ndarray]) -> dict[str, Any]:
+    """The optimum's steering as ``guidance.steering`` (config.models.SteeringTable): pitch
+    and azimuth at each phase's Radau points after the vertical rise, where the collocation
+    defines the control, and at each phase's start the value of that phase's own spline
+    there (a time given twice: the table is interpolated phase by phase, as the control was
+    solved). The azimuth is unwrapped, and taken from the next point where the axis is
+    vertical."""
+    time_s = table["time_s"]
+    phase = table["phase"].astype(int)
+    pitch = table["pitch_deg"]
+    azimuth = np.degrees(np.unwrap(np.radians(table["thrust_azimuth_deg"])))
+    vertical = np.cos(np.radians(pitch)) < VERTICAL_AXIS_COS
+    if np.all(vertical):
+        raise ValueError("the optimum's thrust axis is vertical throughout: no azimuth to fly")
+    defined = np.flatnonzero(~vertical)
+    azimuth = azimuth[defined[np.minimum(np.searchsorted(defined, np.arange(azimuth.size)),
+                                         defined.size - 1)]]
+    times: list[float] = []
+    pitches: list[float] = []
+    azimuths: list[float] = []
+    for k, p in enumerate(result.phase_plan.phases):
+        rows = np.flatnonzero(phase == k)
+        if p.vertical or rows.size < 3:
+            continue
+        start, own = rows[0], rows[1:]  # the first point's axis is the phase before's
+        t = time_s[own]
+        for values, out in ((pitch[own], pitches), (azimuth[own], azimuths)):
+            spline = CubicSpline(t, values, bc_type="not-a-knot")
+            out.extend([float(spline(time_s[start])), *map(float, values)])
+        times.extend([float(time_s[start]), *map(float, t)])
+    return {"time_s": times, "pitch_deg": pitches, "azimuth_deg": azimuths,
+            "interpolation": "cubic", "t1_s": result.staging_time_s}
+
+
+def replay_config(config: Any, result: OptimalResult,
+                  table: dict[str, np.ndarray] | None = None) -> Any:
+    """``config`` with the tabulated law flying the optimum's steering (``steering_table``):
+    the kernel replays the optimum open loop, and ``ascent montecarlo`` disperses it."""
+    table = table if table is not None else history(result)
+    data = config.toml_data()
+    data["guidance"] = {"law": "tabulated", "steering": steering_table(result, table)}
+    if data["guidance"]["steering"]["t1_s"] is None:
+        del data["guidance"]["steering"]["t1_s"]
+    return type(config).model_validate(data)
+
+
+def replay(config: Any, result: OptimalResult, table: dict[str, np.ndarray]
+           ) -> tuple[Any | None, dict[str, Any]]:
+    """The optimum replayed open loop in the kernel (``replay_config``): the replay's config
+    (None where it cannot be built) and its JSON entry: status, misses from the target,
+    final mass and how far the kernel's final state is from the optimum's."""
+    try:
+        replayed = replay_config(config, result, table)
+        flown = simulate(replayed, np.zeros((1, 0))).summary(0)
+    except (ConfigError, ValueError) as exc:
+        return None, {"error": str(exc)}
+    final = flown["final"]
+    entry: dict[str, Any] = {
+        "config": REPLAY_FILE, "status": flown["status"], "reached": flown.get("reached"),
+        "misses": flown.get("misses"), "final_mass_kg": final["mass_kg"],
+        "from_optimum": {
+            "altitude_m": final["altitude_m"] - float(table["altitude_m"][-1]),
+            "inertial_speed_mps": final["inertial_speed_mps"]
+            - float(table["inertial_speed_mps"][-1]),
+            "inertial_flight_path_angle_deg": final["inertial_flight_path_angle_deg"]
+            - float(table["inertial_flight_path_angle_deg"][-1])}}
+    if not config.optimal.vertical_rise and config.mission.vertical_rise_s > 0:
+        entry["note"] = (f"the kernel flies the mission's vertical rise "
+                         f"({config.mission.vertical_rise_s:g} s), which this optimum did not "
+                         "(optimal.vertical_rise = false): part of the miss is that")
+    return replayed, entry
 
 
 def write_history_csv(table: dict[str, np.ndarray], path: Path) -> None:

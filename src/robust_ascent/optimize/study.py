@@ -135,6 +135,9 @@ def study_bounds(study: Study, law: GuidanceLaw) -> tuple[np.ndarray, np.ndarray
 def check_bounds_fly(study: Study, config: Config, law: GuidanceLaw,
                      source: str = "study") -> None:
     """Every design within the bounds must be one the law can fly; else a one-line error."""
+    if not law.variables:
+        raise ConfigError(f"{source}: law '{law.name}' has no design variables to optimise; "
+                          "fly it with simulate or montecarlo, or choose another law")
     lower, upper = study_bounds(study, law)
     problem = law.check_bounds(tuple(lower), tuple(upper), config)
     if problem is not None:

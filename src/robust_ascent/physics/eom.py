@@ -24,7 +24,14 @@ from collections import namedtuple
 from robust_ascent.physics.aerodynamics import aero_coefficients_indexed, drag_lift_n
 from robust_ascent.physics.atmosphere import atmosphere
 from robust_ascent.physics.gravity import gravity_mps2
-from robust_ascent.physics.guidance import STEERING_SIZE, law_pitch_rad, steering_rad, yaws
+from robust_ascent.physics.guidance import (
+    STEERING_SIZE,
+    TABULATED,
+    law_pitch_rad,
+    steering_rad,
+    tabulated_direction_rad,
+    yaws,
+)
 from robust_ascent.physics.jit import inline_kernel, kernel
 from robust_ascent.physics.propulsion import thrust_n
 from robust_ascent.physics.state import (
@@ -112,15 +119,19 @@ def attitude_out_of_plane(t_s, s, rhs, law_state, tables):
     the velocity frame: (pitch flown, total angle of attack acos(u_v) >= 0, q, pressure,
     density, sound, u_v, u_n, u_l). An attitude limit turns the axis towards the velocity in
     the plane of the two (``flown_alpha_rad``). Compiled once and called, not inlined: only
-    the 3-D law takes this branch, and the in-plane laws' kernels stay their size."""
+    the 3-D and tabulated laws take this branch, and the in-plane laws' kernels stay their
+    size."""
     v = s[SPEED]
     gamma = s[FLIGHT_PATH_ANGLE]
     env = tables.env
     _, pressure, density, sound = atmosphere(s[ALTITUDE], tables.atm,
                                              env[ENV_ATMOSPHERE_SPACING_M])
     q = 0.5 * density * v * v
-    theta, chi = steering_rad(law_state, t_s, s[LONGITUDE], s[LATITUDE],
-                              env[ENV_ROTATION_RATE_RADPS])
+    if rhs.law == TABULATED:
+        theta, chi = tabulated_direction_rad(t_s, tables.steering)
+    else:
+        theta, chi = steering_rad(law_state, t_s, s[LONGITUDE], s[LATITUDE],
+                                  env[ENV_ROTATION_RATE_RADPS])
     u_v, u_n, u_l = axis_in_velocity_frame(theta, chi, gamma, s[HEADING])
     alpha = math.acos(min(1.0, max(-1.0, u_v)))
     flown = flown_alpha_rad(alpha, q, rhs)

@@ -19,6 +19,10 @@ Parameter rows (seconds and radians):
 - CLOSED_LOOP_3D: the same row with a target plane (CL_NORMAL_*, and an orbit to aim at):
   the first arc flies in the plane of the velocity as CLOSED_LOOP's; after the handover the
   thrust also has a yaw, towards the target plane (``steering_rad``; physics.eom flies it).
+- TABULATED: no parameters; the thrust's pitch and azimuth are piecewise polynomials of time
+  in the batch's steering table (physics.state.Tables.steering, ``tabulated_direction_rad``),
+  flown open loop with yaw from the end of the vertical rise (an optimum of ascent optimal,
+  replayed).
 """
 
 import math
@@ -35,6 +39,7 @@ PAPER_FINAL_PITCH = 1
 LINEAR_TANGENT = 2
 CLOSED_LOOP = 3
 CLOSED_LOOP_3D = 4
+TABULATED = 5
 
 PARAMETER_SIZE = peg.CL_SIZE
 """Width of the kernel's parameter rows (a law's row is zero-padded to it)."""
@@ -114,6 +119,41 @@ def closed_loop_pitch_rad(t_s: float, params: np.ndarray, gstate: np.ndarray) ->
     return peg.commanded_pitch_rad(t_s, gstate)
 
 
+# Columns of a steering table's row (Tables.steering): one interval [start, end) of time and
+# the coefficients of the pitch and of the thrust's azimuth (rad, from east towards north) as
+# cubics in (t - start), highest power first (scipy.interpolate.PPoly's order)
+STEER_START = 0
+STEER_END = 1
+STEER_PITCH = 2  # 4 coefficients
+STEER_AZIMUTH = 6  # 4 coefficients
+STEERING_COLUMNS = 10
+
+
+@inline_kernel
+def tabulated_direction_rad(t_s: float, steering: np.ndarray) -> tuple[float, float]:
+    """(pitch above the local horizontal, azimuth of the thrust from east towards north) of
+    the steering table at t: the row whose interval holds t (by bisection on the starts;
+    rows are in time order and contiguous but where the table jumps), held at the table's
+    first and last values outside it."""
+    lo = 0
+    hi = steering.shape[0] - 1
+    while lo < hi:  # the last row that starts at or before t
+        mid = (lo + hi + 1) // 2
+        if steering[mid, STEER_START] <= t_s:
+            lo = mid
+        else:
+            hi = mid - 1
+    start = steering[lo, STEER_START]
+    dt = min(max(t_s - start, 0.0), steering[lo, STEER_END] - start)
+    p = STEER_PITCH
+    a = STEER_AZIMUTH
+    pitch = ((steering[lo, p] * dt + steering[lo, p + 1]) * dt + steering[lo, p + 2]) * dt \
+        + steering[lo, p + 3]
+    azimuth = ((steering[lo, a] * dt + steering[lo, a + 1]) * dt + steering[lo, a + 2]) * dt \
+        + steering[lo, a + 3]
+    return pitch, azimuth
+
+
 @inline_kernel
 def runs_guidance_cycle(law: int) -> bool:
     """True for a law whose command is re-solved on a guidance cycle (``guidance_cycle``)."""
@@ -123,8 +163,9 @@ def runs_guidance_cycle(law: int) -> bool:
 @inline_kernel
 def yaws(law: int, command: tuple) -> bool:
     """Whether the law's thrust has a yaw out of the velocity's vertical plane now (the 3-D
-    law once guidance flies; ``command`` the guidance state the law reads)."""
-    return law == CLOSED_LOOP_3D and command[peg.GS_ACTIVE] != 0.0
+    law once guidance flies, the tabulated law always; ``command`` the guidance state the
+    law reads)."""
+    return law == TABULATED or (law == CLOSED_LOOP_3D and command[peg.GS_ACTIVE] != 0.0)
 
 
 @inline_kernel
@@ -192,6 +233,8 @@ def pitch_angle_rad(law: int, params: np.ndarray, gstate: np.ndarray, t_s: float
         if gstate[peg.GS_ACTIVE] == 0.0:
             return closed_loop_pitch_rad(t_s, params, gstate)
         return peg.commanded_direction_rad(t_s, gstate)[0]
+    if law == TABULATED:  # asked only in the vertical rise: its table flies with yaw after
+        return HALF_PI
     return np.nan  # unknown law: the trajectory reports 'diverged' rather than crash the batch
 
 

@@ -32,13 +32,15 @@ ENV_Q_ALPHA_MAX_PARAD = 7
 ENV_SIZE = 8
 
 Tables = namedtuple("Tables", ["env", "atm", "mach_grid", "mach_index", "alpha_grid_deg",
-                               "alpha_index", "aero", "mach_cubic"])
+                               "alpha_index", "aero", "mach_cubic", "steering"])
 """What every trajectory of a batch shares: ``env`` (ENV_*), the US76 kernel table
 (physics.atmosphere) and the aerodynamic table, its fields flat (numba's parallel loops take
 no bundle nested in a bundle): the Mach and alpha (deg) grids with their index tables
 (physics.aerodynamics.bracket_index), the (4, n_mach, n_alpha) coefficient array ``aero``
 (C_D, C_L, dC_D/dM, dC_L/dM) and whether Mach is interpolated by cubic Hermite (else
-linearly). A kernel takes each array out once and hands the arrays on one by one."""
+linearly), and the steering table of the tabulated law (physics.guidance.STEER_*: one row
+per interval of time; a row of zeros for the other laws). A kernel takes each array out once
+and hands the arrays on one by one."""
 
 Planet = namedtuple("Planet", ["radius_m", "rotation_rate_radps", "mu_m3ps2"])
 """The Earth as events and guidance see it: radius, rotation rate and mu = g0 r0^2 (eq. 11)."""

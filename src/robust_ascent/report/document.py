@@ -25,6 +25,7 @@ from markdown_it.utils import OptionsDict
 from robust_ascent.report.paper_figures import figure_entries
 from robust_ascent.report.paper_tables import (
     PAPER_DESIGN_TABLE,
+    bound_markdown,
     guided_markdown,
     paper_design_markdown,
     table3_markdown,
@@ -32,6 +33,7 @@ from robust_ascent.report.paper_tables import (
 from robust_ascent.report.prose import (
     GUIDED_TEXT,
     PAPER_CITATION,
+    bound_text,
     model_choices,
     run_items,
     sobol_text,
@@ -125,6 +127,12 @@ def report_sections(rep: Reproduction, destination: str | Path | None = None,
         sections[at:at] = [("h2", "Beyond the paper: guidance that reaches orbit"),
                            ("p", GUIDED_TEXT), ("table_md", guided_markdown(rep.guided.table)),
                            ("p", sobol_text(rep.guided))]
+        if rep.bound is not None:
+            at += 4
+            sections[at:at] = [("h2", "The optimal-control bound"),
+                               ("p", bound_text(rep.bound))]
+            if rep.bound.table:
+                sections.insert(at + 2, ("table_md", bound_markdown(rep.bound)))
     return sections
 
 

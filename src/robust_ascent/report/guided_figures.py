@@ -11,8 +11,10 @@ import numpy as np
 
 from robust_ascent.report.pyplot import pyplot
 from robust_ascent.studies.reliability import DEFAULT_PROBABILITY
-from robust_ascent.studies.results import GUIDED_DESIGNS, GuidedStudy
+from robust_ascent.studies.results import GUIDED_DESIGNS, BoundStudy, GuidedStudy
 
+ATMOSPHERIC_S = 250.0
+"""Figure 18's angle-of-attack and dynamic-pressure panels end here, s."""
 VALUE_SIZE = 9
 """Font size (pt) of the values printed on the bars."""
 
@@ -98,4 +100,46 @@ def sensitivity_figure(guided: GuidedStudy) -> Any:
     n = guided.sensitivity["basic"].base_samples
     ax.set_title(f"Figure 17: which uncertainty matters, the paper's law against\nclosed-loop "
                  f"guidance (Sobol total indices, N = {n})", fontsize=11)
+    return fig
+
+
+def bound_figure(bound: BoundStudy) -> Any:
+    """Figure 18: the optimal-control bounds' pitch, angle of attack and dynamic pressure
+    against time (solid) beside the closed-loop designs' nominal flights (dashed)."""
+    plt = pyplot()
+    fig, axes = plt.subplots(1, 3, figsize=(12, 4.4), layout="constrained")
+    for k, b in enumerate(bound.bounds):
+        t = b.history["time_s"]
+        # alpha is measured from a velocity near the vertical (or at rest): left out there
+        steep = ((b.history["relative_flight_path_angle_deg"] > 85.0)
+                 | (b.history["relative_speed_mps"] < 10.0))
+        label = f"optimum, {b.label.split(' (')[0]}: {b.final_mass_kg / 1e3:,.2f} t"
+        style = {"color": f"C{k}", "lw": 1.6}
+        axes[0].plot(t, b.history["pitch_deg"], label=label, **style)
+        axes[1].plot(t, np.where(steep, np.nan, b.history["angle_of_attack_deg"]), **style)
+        axes[2].plot(t, b.history["dynamic_pressure_pa"] / 1e3, **style)
+    rows = {r["design"]: r for r in bound.table}
+    for k, (name, history) in enumerate(bound.histories.items()):
+        h = history.as_table()
+        style = {"color": f"C{k + len(bound.bounds)}", "lw": 1.0, "ls": "--"}
+        mass = rows[name]["final_mass_kg"] / 1e3 if name in rows else float("nan")
+        axes[0].plot(h["time_s"], h["pitch_deg"], label=f"closed loop, {name}: {mass:,.2f} t",
+                     **style)
+        axes[1].plot(h["time_s"], np.abs(h["angle_of_attack_deg"]), **style)
+        axes[2].plot(h["time_s"], h["dynamic_pressure_pa"] / 1e3, **style)
+    for ax, label in zip(axes, ("pitch above the horizontal [deg]", "|angle of attack| [deg]",
+                                "dynamic pressure [kPa]"), strict=True):
+        ax.set_xlabel("time [s]")
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3)
+    for ax in axes[1:]:  # the atmospheric part of the flight, where the loads are
+        ax.set_xlim(0, ATMOSPHERIC_S)
+        top = max((np.nanmax(np.where(np.asarray(line.get_xdata()) <= ATMOSPHERIC_S,
+                                      np.asarray(line.get_ydata(), dtype=float),
+                                      np.nan), initial=0.0)
+                   for line in ax.get_lines()), default=1.0)
+        ax.set_ylim(0, 1.1 * top)
+    fig.suptitle("Figure 18: the optimal control beside the guided designs (final masses in "
+                 "the legend)", fontsize=11)
+    fig.legend(fontsize=8, loc="outside lower center", ncol=3)
     return fig

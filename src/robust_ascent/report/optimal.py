@@ -21,8 +21,9 @@ def plot_optimum(table: dict[str, np.ndarray], path: Path, title: str) -> None:
     axes[0, 1].set_ylabel("speed (m/s)")
     axes[0, 1].legend()
     # the yaw and alpha are measured from the velocity, whose direction means nothing while it
-    # is near the vertical (the rise, from rest): left out there
-    steep = table["relative_flight_path_angle_deg"] > 85.0
+    # is near the vertical or near zero (the rise, from rest): left out there
+    steep = ((table["relative_flight_path_angle_deg"] > 85.0)
+             | (table["relative_speed_mps"] < 10.0))
     axes[1, 0].plot(t, table["pitch_deg"], label="pitch")
     axes[1, 0].plot(t, np.where(steep, np.nan, table["yaw_deg"]), label="yaw")
     axes[1, 0].plot(t, np.where(steep, np.nan, table["angle_of_attack_deg"]),

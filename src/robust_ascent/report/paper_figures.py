@@ -1,7 +1,7 @@
 """The paper's figures for ``ascent reproduce``: Figures 6-9 and the final altitude and
 speed histograms (report.montecarlo), Figure 10 (final masses), Figures 11-15 (the designs'
-histories), the closed-loop designs (fig16) and the Sobol indices (fig17), with each
-figure's caption for this run.
+histories), the closed-loop designs (fig16), the Sobol indices (fig17) and the optimal-control
+bound (fig18), with each figure's caption for this run.
 
 Speeds and flight-path angles are in the target's frame (``mission.target.velocity_frame``);
 target lines are drawn and labelled from the configuration.
@@ -20,7 +20,7 @@ from robust_ascent.report.dispersion import (
     outcomes_for,
     write_dispersion_figures,
 )
-from robust_ascent.report.guided_figures import guided_figure, sensitivity_figure
+from robust_ascent.report.guided_figures import bound_figure, guided_figure, sensitivity_figure
 from robust_ascent.report.pyplot import pyplot
 from robust_ascent.report.trajectory import FRAME_WORDS, in_target_frame
 from robust_ascent.staging import staged_at_t1
@@ -59,6 +59,9 @@ FIGURES = {
     "fig17_sensitivity.png":
         "Figure 17 (beyond the paper): Sobol total indices (values on the bars), basic design "
         "and closed-loop reliability optimum",
+    "fig18_optimal_control.png":
+        "Figure 18 (beyond the paper): the optimal-control bounds beside the closed-loop "
+        "designs",
 }
 """Every figure of the report, in its order, with its short caption (``figure_captions`` adds
 what this run shows)."""
@@ -74,9 +77,12 @@ coincide (the same design under the same samples draws the same figure)."""
 
 def written_figures(rep: Reproduction) -> list[str]:
     """The figures (FIGURES) this run writes: Figures 16-17 where the closed-loop extension
-    was run, the robust optimum's where it is not the deterministic one."""
+    was run, Figure 18 where its optimal-control bound was solved, the robust optimum's
+    where it is not the deterministic one."""
+    bounded = rep.bound is not None and bool(rep.bound.bounds)
     return [name for name in FIGURES
             if (rep.guided is not None or not name.startswith(("fig16", "fig17")))
+            and (bounded or not name.startswith("fig18"))
             and not (rep.optima_coincide and name in REPEATED)]
 
 
@@ -242,6 +248,10 @@ def write_figures(rep: Reproduction, folder: Path) -> None:
                               ("fig17_sensitivity.png", sensitivity_figure(rep.guided))):
             fig.savefig(folder / filename, dpi=120)
             plt.close(fig)
+    if rep.bound is not None and rep.bound.bounds:
+        fig = bound_figure(rep.bound)
+        fig.savefig(folder / "fig18_optimal_control.png", dpi=120)
+        plt.close(fig)
     same = rep.optima_coincide
     wanted = set(written_figures(rep))
     for name, first in (("basic", None), ("deterministic", 6), ("robust", 8)):
@@ -364,4 +374,12 @@ def figure_captions(rep: Reproduction) -> dict[str, str]:
     captions["fig15_flight_path_angle.png"] = (
         f"Figure 15: {word} flight-path angle (the target's frame) against time; dashed black: "
         f"the target, γ = {target.flight_path_angle_deg:g} deg. " + lines)
+    if rep.bound is not None and rep.bound.bounds:
+        captions["fig18_optimal_control.png"] = (
+            "Figure 18 (beyond the paper): pitch, |angle of attack| and dynamic pressure "
+            "against time of the optimal control under each bound's limits (solid: "
+            + "; ".join(b.label for b in rep.bound.bounds)
+            + ") and of the closed-loop designs' nominal flights (dashed); final masses in the "
+            "legend. The angle of attack of the optima is left out while their velocity is "
+            "within 5 deg of the vertical or below 10 m/s (it means little there).")
     return captions

@@ -14,7 +14,7 @@ from typing import Any
 from robust_ascent.config.models import Config, Tolerances
 from robust_ascent.studies.phrasing import km_text, number_text
 from robust_ascent.studies.reliability import DEFAULT_PROBABILITY
-from robust_ascent.studies.results import Reproduction
+from robust_ascent.studies.results import BoundStudy, Reproduction
 
 PAPER_DESIGN_TABLE = "table3_paper_designs"
 """File stem of the paper's designs flown on this model."""
@@ -126,6 +126,30 @@ def guided_markdown(rows: list[dict[str, Any]]) -> str:
     return "\n".join(lines)
 
 
+def bound_markdown(bound: BoundStudy) -> str:
+    """The optimal-control bounds (one line each) and the closed-loop designs' gaps to them:
+    one row per design, its peak loads, and per bound the gap (bound less design, kg)."""
+    lines = ["| bound | limits | status | final mass (kg) | mesh tolerance (kg) | solve (s) |",
+             "|---|---|---|---|---|---|"]
+    for b in bound.bounds:
+        label = b.label.replace("|", "\\|")  # a pipe would end the cell
+        lines.append(f"| {b.name} | {label} | {b.status} | {b.final_mass_kg:,.1f} | "
+                     f"{b.mass_tolerance_kg:g} | {b.solve_s:.1f} |")
+    lines.append("")
+    head = (r"| design | final mass (kg) | max q (kPa) | max q\|alpha\| (kPa deg) | "
+            r"max \|alpha\| (deg) | " + " | ".join(f"gap to {b.name} (kg)" for b in bound.bounds)
+            + " |")
+    lines += [head, "|---|---|---|---|---|" + "---|" * len(bound.bounds)]
+    for r in bound.table:
+        gaps = " | ".join(f"{r[f'gap_{b.name}_kg']:+,.1f}"
+                          + ("" if r[f"within_{b.name}"] else " (beyond its limits)")
+                          for b in bound.bounds)
+        lines.append(f"| {r['design']}{'' if r['reached'] else ' (misses the target)'} | "
+                     f"{r['final_mass_kg']:,.1f} | {r['max_dynamic_pressure_kpa']:.2f} | "
+                     f"{r['max_q_alpha_kpa_deg']:.1f} | {r['max_alpha_deg']:.2f} | {gaps} |")
+    return "\n".join(lines)
+
+
 def _write_rows(rows: list[dict[str, Any]], folder: Path, stem: str, markdown: str) -> None:
     """stem.md (``markdown``), stem.json and stem.csv (one row per design) of a table."""
     (folder / f"{stem}.md").write_text(markdown + "\n")
@@ -137,7 +161,8 @@ def _write_rows(rows: list[dict[str, Any]], folder: Path, stem: str, markdown: s
 
 
 def write_tables(rep: Reproduction, folder: Path) -> None:
-    """table_guided.* (where the closed-loop extension was run), table3.* and
+    """table_guided.* (where the closed-loop extension was run), table_bound.* (where its
+    optimal-control bound was solved), table3.* and
     table3_paper_designs.* into ``folder``."""
     if rep.guided is not None:
         rows = rep.guided.table
@@ -149,6 +174,8 @@ def write_tables(rep: Reproduction, folder: Path) -> None:
             writer = csv.DictWriter(handle, fieldnames=list(flat[0]))
             writer.writeheader()
             writer.writerows(flat)
+    if rep.bound is not None and rep.bound.table:
+        _write_rows(rep.bound.table, folder, "table_bound", bound_markdown(rep.bound))
     tolerances = rep.study.constraints.tolerances
     _write_rows(rep.table3, folder, "table3", table3_markdown(rep.table3, rep.config, tolerances))
     _write_rows(rep.paper_table, folder, PAPER_DESIGN_TABLE,

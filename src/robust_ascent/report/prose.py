@@ -24,7 +24,7 @@ from robust_ascent.studies.phrasing import (
 )
 from robust_ascent.studies.reliability import DEFAULT_PROBABILITY
 from robust_ascent.studies.reproduce import WARMUP_STAGE
-from robust_ascent.studies.results import PAPER_TABLE_3, GuidedStudy, Reproduction
+from robust_ascent.studies.results import PAPER_TABLE_3, BoundStudy, GuidedStudy, Reproduction
 from robust_ascent.studies.verdicts import (
     gamma_misses_everywhere,
     model_gap,
@@ -242,6 +242,25 @@ GUIDED_TEXT = (
     "ok within the study's tolerances. The reserve is the propellant left at cut-off (none "
     "for a depleted flight); the flight performance reserve and the payload capability are "
     f"at {100 * DEFAULT_PROBABILITY:g} %.")
+
+
+def bound_text(bound: BoundStudy) -> str:
+    """What the optimal-control bound is and what its gaps say (or why it was not solved)."""
+    if bound.skipped is not None:
+        return f"Not solved in this run: {bound.skipped}."
+    text = ("The best any guidance could fly: the optimal control of the same vehicle, model "
+            "and target (ascent optimal: direct collocation of eq. (1) over the same tables, "
+            "thrust direction and staging time free), under the load limits of each bound. "
+            "A gap is the bound's final mass less the design's nominal one: what the design's "
+            "law leaves on the table. The second bound holds the closed-loop deterministic "
+            "optimum's own peak loads, so its gap to that design is the price of the law "
+            "alone; a design beyond a bound's limits is marked, its gap not comparable.")
+    unsettled = [b.name for b in bound.bounds if b.status != "optimal"]
+    if unsettled:
+        text += (" Not converged: " + ", ".join(
+            f"{b.name} ({b.status}: {b.message})" for b in bound.bounds
+            if b.name in unsettled) + "; its mass is the last mesh's.")
+    return text
 
 
 def sobol_text(guided: GuidedStudy) -> str:

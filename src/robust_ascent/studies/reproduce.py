@@ -34,6 +34,7 @@ from robust_ascent.optimize import Study, optimize
 from robust_ascent.optimize.run import OptimizationResult
 from robust_ascent.optimize.study import Algorithm, Robust
 from robust_ascent.simulate import SimulationResult, simulate
+from robust_ascent.studies.bound import run_bound_study
 from robust_ascent.studies.guided import run_guided_study
 from robust_ascent.studies.montecarlo import (
     DrawnHistories,
@@ -96,6 +97,8 @@ def run_reproduction(
     """Fly the basic design, optimise (deterministic, robust), Monte Carlo all three; fly the
     paper's Table 3 designs under the same samples; draw the tables and the verdicts. The
     Monte Carlo stage of each of DRAWN_DESIGNS also flies the histories its figures draw.
+    Where CasADi is installed, the closed-loop designs' optimal-control bound follows
+    (studies.bound).
 
     ``stage(name)`` is called as each stage starts, ``advance(name, done, total)`` as it
     progresses (generations of an optimisation, samples of a Monte Carlo run).
@@ -177,6 +180,7 @@ def run_reproduction(
         montecarlo[name] = timed(label, disperse(name, designs[name], label))
     guided = run_guided_study(config, study, samples, settings.seed, settings.quick, timed,
                               advance)
+    bound = run_bound_study(config, guided, settings.quick, timed)
 
     # The paper's own Table 3 designs on this model, under the same samples: separates what
     # the model changes from what the optimisers change.
@@ -201,7 +205,8 @@ def run_reproduction(
     timed("paper's Table 3 designs, nominal and Monte Carlo", fly_paper_designs)
     rep = Reproduction(config=config, study=study, settings=settings, designs=designs,
                        nominal=nominal, optimizations=optimizations, montecarlo=montecarlo,
-                       stage_seconds=seconds, guided=guided, paper_designs=paper_designs,
+                       stage_seconds=seconds, guided=guided, bound=bound,
+                       paper_designs=paper_designs,
                        paper_nominal=paper_nominal, paper_montecarlo=paper_montecarlo,
                        paper_errors=paper_errors, drawn=drawn, warmup_s=warmup_s,
                        command_line=argv,

@@ -15,7 +15,7 @@ import numpy as np
 from robust_ascent.config.models import Config
 from robust_ascent.optimize import Study
 from robust_ascent.optimize.run import OptimizationResult
-from robust_ascent.simulate import SimulationResult
+from robust_ascent.simulate import SimulationResult, TrajectoryHistory
 from robust_ascent.studies.montecarlo import DrawnHistories, MonteCarloResult
 from robust_ascent.studies.sensitivity import SensitivityResult
 
@@ -58,6 +58,33 @@ class GuidedStudy:
 
 
 @dataclass
+class Bound:
+    """One bound: its name and limits, the solve's status, final mass and time, and the
+    optimum's history (optimal.output.HISTORY_COLUMNS)."""
+
+    name: str
+    label: str
+    limits: dict[str, float]
+    status: str
+    message: str
+    final_mass_kg: float
+    mass_tolerance_kg: float
+    solve_s: float
+    history: dict[str, np.ndarray] = field(repr=False)
+
+
+@dataclass
+class BoundStudy:
+    """The bounds, the guided designs' nominal histories and the gap table (one row per
+    guided design); ``skipped`` says why there is none."""
+
+    bounds: list[Bound] = field(default_factory=list)
+    histories: dict[str, TrajectoryHistory] = field(default_factory=dict)
+    table: list[dict[str, Any]] = field(default_factory=list)
+    skipped: str | None = None
+
+
+@dataclass
 class Reproduction:
     """Everything a reproduction run measured and concluded; ``report.reproduce`` writes it
     out.
@@ -84,6 +111,7 @@ class Reproduction:
     stage_seconds: dict[str, float] = field(default_factory=dict)
     wall_time_s: float = 0.0
     guided: GuidedStudy | None = None  # the closed-loop extension (studies.guided)
+    bound: BoundStudy | None = None  # its optimal-control bound (studies.bound)
     paper_designs: dict[str, tuple[float, ...]] = field(default_factory=dict)
     paper_nominal: dict[str, SimulationResult] = field(default_factory=dict)
     paper_montecarlo: dict[str, MonteCarloResult] = field(default_factory=dict)
