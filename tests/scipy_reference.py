@@ -76,10 +76,11 @@ def fly_scipy(plan: FlightPlan, i: int, rtol: float = RTOL) -> tuple[np.ndarray,
         vertical = bool(seg.vertical[i, k])
         thrust_vac, exit_area, mdot = (float(seg.thrust_vac[i, k]), float(seg.exit_area[i, k]),
                                        float(seg.mdot[i, k]))
+        segment_start = t
         while before(t, tb):
             te = tb
             rhs = Rhs(thrust_vac, exit_area, mdot, vertical, holding, law, cd_scale, cl_scale,
-                      math.inf, 0.0, math.inf)
+                      math.inf, 0.0, math.inf, segment_start)
             if closed_loop and not vertical:
                 if not before(t, gstate[peg.GS_NEXT]):
                     steering = (*params[:peg.CL_STEERING_SIZE], *gstate[:peg.GS_COMMAND_SIZE])

@@ -467,6 +467,14 @@ def _argv_strategy(command: str, files: dict[str, list[str]]) -> st.SearchStrate
                    _flag("--constraints", ["feasibility", "penalty", "bogus", ""]),
                    _flag("--study", files["studies"]), _flag("--resume", files["resume"]),
                    _bare("--polish", "--no-progress")]
+    elif command == "optimal":  # every way through ends in an error before a solve
+        options = [_flag("--config", files["configs"]),
+                   _flag("--vehicle", ["paper-slv", "delta-iii-gto", "nope", ""]),
+                   *(_flag(name, NUMBERS) for name in ("--max-alpha", "--max-q", "--max-q-alpha",
+                                                       "--max-axial", "--mass-tolerance")),
+                   _flag("--intervals", small),
+                   _flag("--speed-frame", ["relative", "inertial", "bogus", ""]),
+                   _flag("--out", files["outs"]), _bare("--json", "--no-progress", "--overwrite")]
     else:  # reproduce: every way through ends in an error before the long work starts
         options = [_flag("--config", files["reproduce_configs"]),
                    _flag("--from", files["runs"]),
@@ -486,6 +494,12 @@ def _safe_reproduce(argv: list[str], files: dict[str, list[str]]) -> list[str]:
     return argv
 
 
+def _safe_optimal(argv: list[str]) -> list[str]:
+    """optimal with valid arguments would solve (seconds to minutes): a last --intervals 0,
+    which argparse takes over any earlier one, makes every run end in its error first."""
+    return [*argv, "--intervals", "0"]
+
+
 def _value(argv: list[str], flag: str) -> str | None:
     """The value argparse takes for ``flag`` (its last occurrence)."""
     found = None
@@ -496,7 +510,7 @@ def _value(argv: list[str], flag: str) -> str | None:
 
 
 COMMANDS = {"config": 60, "simulate": 120, "montecarlo": 100, "sensitivity": 60,
-            "optimize": 100, "reproduce": 60}
+            "optimize": 100, "reproduce": 60, "optimal": 60}
 
 
 def _argument_test(command: str) -> Any:
@@ -508,6 +522,8 @@ def _argument_test(command: str) -> Any:
         argv = data.draw(_argv_strategy(command, files), label="argv")
         if command == "reproduce":
             argv = _safe_reproduce(argv, files)
+        if command == "optimal":
+            argv = _safe_optimal(argv)
         outcome = run_cli(argv)
         check_contract(outcome)
         if outcome.code == 0 and "--json" in argv and not {"--help", "-h"} & set(argv):
@@ -523,6 +539,7 @@ test_fuzzed_montecarlo_arguments = _argument_test("montecarlo")
 test_fuzzed_sensitivity_arguments = _argument_test("sensitivity")
 test_fuzzed_optimize_arguments = _argument_test("optimize")
 test_fuzzed_reproduce_arguments = _argument_test("reproduce")
+test_fuzzed_optimal_arguments = _argument_test("optimal")
 
 FIRST_WORDS = ["config", "simulate", "--version", "--help", "", "bogus", "-x", "--", "simul",
                "config show", "-h"]

@@ -14,6 +14,7 @@ import math
 
 import numpy as np
 import pytest
+import tomli_w
 
 pytest.importorskip("casadi")
 
@@ -133,13 +134,21 @@ def test_command_writes_its_outputs(tmp_path, capsys) -> None:
     assert header[:3] == ["time_s", "phase", "altitude_m"]
     # the replay: its config reloads and flies the optimum's steering open loop; this
     # optimum is free from lift-off, which the kernel's 0.2 s vertical rise is not, and the
-    # note says so (its miss measured 49 m and 0.5 m/s: 0.2 m with the rise in both)
+    # note says so (its miss measured 48 m and 0.50 m/s: 1.1 m with the rise in both)
     entry = written["replay"]
     assert entry["config"] == "replay.toml" and "vertical rise" in entry["note"]
     replayed = load_config(out / "replay.toml")
-    assert replayed.guidance.law == "tabulated"
+    assert replayed.guidance.law == "tabulated" and replayed.mission.flight_end == "tf"
     flown = simulate(replayed, np.zeros((1, 0)))
     assert flown.mass_kg[0] == pytest.approx(entry["final_mass_kg"], rel=1e-12)
+    assert flown.time_s[0] == pytest.approx(written["final_time_s"])
+    # the table gives the thrust's azimuth: no launch azimuth is searched for the target's
+    # inclination, and a table that misses the plane is a flight off target, not an error
+    data = replayed.toml_data()
+    data["guidance"]["steering"]["azimuth_deg"] = [
+        a + 0.5 for a in data["guidance"]["steering"]["azimuth_deg"]]
+    off = simulate(type(replayed).model_validate(data), np.zeros((1, 0)))
+    assert off.status[0] == "off_target"
 
 
 @pytest.mark.parametrize("args, words", [
@@ -204,3 +213,25 @@ def test_unreachable_orbit_is_reported_with_the_largest_reachable_apogee() -> No
     assert elements["perigee_altitude_km"] * 1e3 == pytest.approx(
         9.0e7 * 0.08 - result.model.earth_radius_m, abs=100.0)
     assert result.final_mass_kg == pytest.approx(result.phase_plan.final_dry_mass_kg, abs=0.5)
+
+
+def test_optimize_states_the_best_designs_gap_to_the_bound(tmp_path, capsys) -> None:
+    """``ascent optimize --bound``: the optimum under the best design's own peak q and
+    q|alpha| (studies.bound.design_bound), and the gap; a coarse mesh (16 intervals, 100 kg)
+    keeps it to seconds, well inside the gap of hundreds of kg."""
+    data = load_config().toml_data()
+    data["optimal"].update(intervals=16, mass_tolerance_kg=100.0)
+    path = tmp_path / "coarse.toml"
+    path.write_text(tomli_w.dumps(data))
+    code = main(["optimize", "--config", str(path), "--law", "closed-loop", "--generations",
+                 "1", "--population", "4", "--samples", "2", "--bound", "--json",
+                 "--no-progress"])
+    assert code == 0
+    result = json.loads(capsys.readouterr().out)
+    bound = result["bound"]
+    assert bound["status"] == "optimal"
+    assert bound["design_final_mass_kg"] == pytest.approx(result["best"]["final_mass_kg"])
+    assert bound["gap_kg"] == pytest.approx(bound["final_mass_kg"] - bound["design_final_mass_kg"])
+    assert bound["gap_kg"] > 100.0  # an upper bound, beyond the mesh's tolerance
+    assert main(["optimize", "--resume", str(tmp_path), "--bound"]) == 2
+    assert "--bound applies to a new run" in capsys.readouterr().err

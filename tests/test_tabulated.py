@@ -23,9 +23,10 @@ from robust_ascent.physics.guidance import tabulated_direction_rad
 from robust_ascent.simulate import simulate
 
 
-def _evaluate(rows: np.ndarray, times: np.ndarray) -> np.ndarray:
-    """(n, 2) pitch and azimuth (deg, from north towards east) of the kernel's table."""
-    out = np.array([tabulated_direction_rad(float(t), rows) for t in times])
+def _evaluate(rows: np.ndarray, times: np.ndarray, segment_start_s: float = 0.0) -> np.ndarray:
+    """(n, 2) pitch and azimuth (deg, from north towards east) of the kernel's table, in a
+    segment that starts at ``segment_start_s``."""
+    out = np.array([tabulated_direction_rad(float(t), rows, segment_start_s) for t in times])
     return np.column_stack([np.degrees(out[:, 0]), 90.0 - np.degrees(out[:, 1])])
 
 
@@ -48,13 +49,24 @@ def test_linear_jumps_and_the_ends() -> None:
     pitch = np.array([90.0, 80.0, 70.0, 60.0, 55.0, 40.0])
     azimuth = np.full(t.size, 95.0)
     rows = steering_table_rows(t, pitch, azimuth, "linear")
-    probe = np.array([0.0, 5.5, 7.0, 8.0 - 1e-9, 8.0, 8.5, 11.0, 30.0])
+    probe = np.array([0.0, 5.5, 7.0, 8.0 - 1e-9, 8.5, 11.0, 30.0])
     got = _evaluate(rows, probe)[:, 0]
-    want = [90.0, 85.0, 75.0, 70.0, 60.0, 57.5, 45.0, 40.0]
+    want = [90.0, 85.0, 75.0, 70.0, 57.5, 45.0, 40.0]
     assert got == pytest.approx(want, abs=1e-6)
+    # at the jump itself: the side of the segment asking (a step that ends there, one that
+    # starts there), so that neither flies the other's control at its end stage
+    assert _evaluate(rows, np.array([8.0]), segment_start_s=6.0)[0, 0] == pytest.approx(70.0)
+    assert _evaluate(rows, np.array([8.0]), segment_start_s=8.0)[0, 0] == pytest.approx(60.0)
     # a cubic table splits at the jump too: each run its own spline
-    cubic = _evaluate(steering_table_rows(t, pitch, azimuth), np.array([8.0 - 1e-9, 8.0]))
+    cubic = _evaluate(steering_table_rows(t, pitch, azimuth), np.array([8.0 - 1e-9, 8.0 + 1e-9]))
     assert cubic[:, 0] == pytest.approx([70.0, 60.0], abs=1e-6)
+
+
+def test_an_azimuth_across_north_turns_the_short_way() -> None:
+    t = np.array([0.0, 1.0, 2.0])
+    rows = steering_table_rows(t, [10.0, 10.0, 10.0], [358.0, 0.0, 2.0], "linear")
+    got = _evaluate(rows, np.array([0.5, 1.5]))[:, 1]
+    assert np.mod(got, 360.0) == pytest.approx([359.0, 1.0], abs=1e-9)
 
 
 def _tabulated(config: Config, steering: dict) -> Config:
@@ -96,6 +108,24 @@ def test_a_tabulated_eq2_flight_flies_as_eq2() -> None:
     assert flown.altitude_m[0] == pytest.approx(reference.altitude_m[0], abs=1.0)
     assert flown.speed_mps[0] == pytest.approx(reference.speed_mps[0], abs=0.01)
     assert flown.mass_kg[0] == pytest.approx(reference.mass_kg[0], rel=1e-12)
+
+
+def test_a_jump_keeps_rk4_fourth_order() -> None:
+    """A table that jumps by 10 deg at 200 s, flown with RK4 at 2 s and at 0.25 s: a step's
+    last stage at the jump flies its own side's control (physics.guidance
+    .tabulated_direction_rad), so the two agree as RK4 agrees without a jump. Taking the other
+    side there made the 2 s flight miss by 150 m (first order); fourth order, 3 m."""
+    config = load_config()
+    b = config.mission.basic_design
+    t = np.array([10.0, 100.0, b.t1_s, b.t1_s, 200.0, 200.0, 300.0, 365.0])
+    pitch = np.array([80.0, 50.0, 30.0, 30.0, 20.0, 10.0, 0.0, -5.0])
+    jumped = _tabulated(config, {"time_s": list(t), "pitch_deg": list(pitch),
+                                 "azimuth_deg": [90.0] * t.size, "t1_s": b.t1_s,
+                                 "interpolation": "linear"})
+    coarse = simulate(jumped, np.zeros((1, 0)), step_s=2.0)
+    fine = simulate(jumped, np.zeros((1, 0)), step_s=0.25)
+    assert coarse.altitude_m[0] == pytest.approx(fine.altitude_m[0], abs=5.0)
+    assert coarse.speed_mps[0] == pytest.approx(fine.speed_mps[0], abs=0.05)
 
 
 BASE = config_to_toml(load_config())

@@ -514,7 +514,8 @@ def steering_table_rows(time_s: Any, pitch_deg: Any, azimuth_deg: Any,
     each run of times between jumps (a time given twice) interpolated on its own, by a
     not-a-knot cubic spline (scipy's CubicSpline; a line through two points, a parabola
     through three) or linearly. The azimuth (from north towards east, deg) becomes the
-    kernel's (from east towards north, rad)."""
+    kernel's (from east towards north, rad), unwrapped: from one row to the next it turns
+    the short way."""
     t = np.asarray(time_s, dtype=float)
     values = np.stack([np.radians(np.asarray(pitch_deg, dtype=float)),
                        np.radians(90.0 - np.asarray(azimuth_deg, dtype=float))])
@@ -525,8 +526,9 @@ def steering_table_rows(time_s: Any, pitch_deg: Any, azimuth_deg: Any,
         block = np.zeros((run.size - 1, kernel.STEERING_COLUMNS))
         block[:, kernel.STEER_START] = tr[:-1]
         block[:, kernel.STEER_END] = tr[1:]
+        # an azimuth across north (359 then 1 deg) turns by 2 deg, not through the south
         for column, y in ((kernel.STEER_PITCH, values[0, run]),
-                          (kernel.STEER_AZIMUTH, values[1, run])):
+                          (kernel.STEER_AZIMUTH, np.unwrap(values[1, run]))):
             if interpolation == "cubic":
                 coefficients = CubicSpline(tr, y, bc_type="not-a-knot").c
             else:

@@ -163,7 +163,8 @@ def compile_plan(
         launch_azimuth_deg = (
             target_azimuth_deg(config, law, x, aero_table)
             if orbit is not None and orbit.inclination_deg is not None
-            and answer.code != kernel_guidance.CLOSED_LOOP_3D  # it steers into the plane
+            # the 3-D law steers into the plane; a table gives the thrust's azimuth itself
+            and answer.code not in (kernel_guidance.CLOSED_LOOP_3D, kernel_guidance.TABULATED)
             else np.full(n, config.launch_azimuth_deg))
     aero = aero_table or load_aero_table(config.vehicle.aerodynamics.table)
     scale = np.ones((n, 2)) if aero_scale is None else np.ascontiguousarray(aero_scale, float)

@@ -194,7 +194,7 @@ def test_right_hand_side_agrees_with_eq1_as_printed(config, law):
                  for limits in LIMITS]
         for vertical, holding, limits in cases:
             rhs = Rhs(seg.thrust_vac[0, k], seg.exit_area[0, k], seg.mdot[0, k], vertical,
-                      holding, int(plan.trajectories.law[0]), 1.1, 0.9, *limits)
+                      holding, int(plan.trajectories.law[0]), 1.1, 0.9, *limits, 0.0)
             steering = (*params[:peg.CL_STEERING_SIZE], *gstate[:peg.GS_COMMAND_SIZE])
             ref = np.array(eom_oracle.derivatives(t, state, rhs, steering, plan.tables))
             fast = np.array(derivatives(t, state, rhs, steering, plan.tables))

@@ -219,6 +219,9 @@ def build_parser() -> argparse.ArgumentParser:
     op.add_argument("--polish", action="store_true",
                     help="a batched pattern search from the best design (study: "
                          "polish_evaluations)")
+    op.add_argument("--bound", action="store_true",
+                    help="also solve the optimal control under the best design's peak q and "
+                         "q|alpha| and state its gap (needs robust-ascent[optimal])")
     op.add_argument("--json", action="store_true", help="print one JSON object")
     _add_out(op, "folder for checkpoints, result and figures")
     op.add_argument("--resume", type=out_folder, metavar="DIR", help="continue the run in DIR")

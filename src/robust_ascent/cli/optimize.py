@@ -17,8 +17,8 @@ from rich.table import Table
 from robust_ascent.cli.common import load_cli_config, say_written
 from robust_ascent.cli.progress import GenerationProgressBar
 from robust_ascent.config.io import describe_validation_error
-from robust_ascent.errors import ConfigError
-from robust_ascent.guidance import law_named
+from robust_ascent.errors import ConfigError, RobustAscentError
+from robust_ascent.guidance import law_named, law_of
 from robust_ascent.optimize import load_study, optimize
 from robust_ascent.optimize.checkpoint import (
     CHECKPOINT,
@@ -33,6 +33,7 @@ from robust_ascent.report.output import (
     clear_previous_outputs,
     record_outputs,
 )
+from robust_ascent.studies.bound import casadi_available, design_bound
 
 
 def cmd_optimize(args: argparse.Namespace) -> int:
@@ -56,6 +57,11 @@ def cmd_optimize(args: argparse.Namespace) -> int:
         cfg = load_cli_config(args)
         study = _study_with_overrides(load_study(args.study), args)
         total = study.algorithm.generations
+    if args.bound and args.resume is not None:
+        raise ConfigError("--bound applies to a new run: drop --resume, or solve the bound with "
+                          "ascent optimal --max-q ... --max-q-alpha ...")
+    if args.bound and not casadi_available():
+        raise ConfigError("--bound needs CasADi: pip install 'robust-ascent[optimal]'")
     if args.out is not None and args.resume is not None and args.out != args.resume:
         raise ConfigError("--resume DIR continues the run in DIR and writes there: drop --out")
     out = args.out if args.out is not None else args.resume
@@ -89,6 +95,8 @@ def cmd_optimize(args: argparse.Namespace) -> int:
                 "no checkpoint was kept (this was the first): free space, then start again")
         raise ConfigError(f"--out {out}: cannot write {exc.path} ({exc.reason}); "
                           f"{kept}") from None
+    if args.bound:
+        _add_bound(result, cfg, args.no_progress or args.json)
     if out is not None:
         try:
             names = write_optimization_outputs(result, Path(out))
@@ -113,6 +121,10 @@ def cmd_optimize(args: argparse.Namespace) -> int:
         print(json.dumps(result.as_json(), indent=2))
     else:
         _print_optimization(result)
+    if result.extra.get("bound", {}).get("status") == "interrupted":
+        print("the optimal-control bound was interrupted: its last mesh's mass is shown",
+              file=sys.stderr)
+        return 130
     polish = result.polish or {}
     if polish.get("interrupted"):
         print(f"polish interrupted after {polish['evaluations']} evaluations: the best design "
@@ -124,6 +136,21 @@ def cmd_optimize(args: argparse.Namespace) -> int:
               file=sys.stderr)
         return 130
     return 0
+
+
+def _add_bound(result: Any, cfg: Any, quiet: bool) -> None:
+    """The optimal-control bound under the best design's own loads, into the result."""
+    if result.interrupted or not result.best:
+        return
+    law = law_of(cfg)
+    design = [result.best[name] for name in law.design_names]
+    if not quiet:
+        print("solving the optimal-control bound under the best design's loads ...",
+              file=sys.stderr)
+    try:
+        result.extra["bound"] = design_bound(cfg, design)
+    except RobustAscentError as exc:  # the optimisation's result stands without it
+        result.extra["bound"] = {"error": str(exc)}
 
 
 def _study_with_overrides(study: Any, args: argparse.Namespace) -> Any:
@@ -257,6 +284,18 @@ def _print_optimization(result: Any) -> None:
         table.add_row("σ(h_f) (m)", f"{best['altitude_std_m']:.1f}")
         table.add_row("mean |h_f - target| (m)", f"{best['mean_abs_altitude_dev_m']:.1f}")
     Console(highlight=False).print(table)
+    bound = result.extra.get("bound")
+    if bound is not None and "error" in bound:
+        print(f"optimal-control bound not solved: {bound['error']}")
+    elif bound is not None:
+        limits = bound["limits"]
+        print(f"optimal-control bound under the best design's loads (q <= "
+              f"{limits['max_dynamic_pressure_kpa']:.2f} kPa, q|alpha| <= "
+              f"{limits['max_q_alpha_kpa_deg']:.1f} kPa deg): {bound['final_mass_kg']:,.1f} kg "
+              f"({bound['status']}, {bound['solve_s']:.0f} s); the best design's gap to it "
+              f"{bound['gap_kg']:+,.1f} kg"
+              + ("" if bound["design_reached"] else
+                 " (the design misses the target: its mass is not mass in orbit)"))
     if result.front is not None:
         _print_front(result)
         if len(result.front) == 1 and not best["feasible"] and not result.extra.get("penalty"):

@@ -426,12 +426,13 @@ class SteeringTable(_Strict):
     """The tabulated law's steering (``[guidance.steering]``): the thrust's pitch above the
     local horizontal and its azimuth (from north towards east, as the launch azimuth) against
     time after lift-off, flown open loop from the end of the vertical rise; before the
-    table's first time its first values, after its last time its last values. The flight ends
-    at the table's last time (with ``mission.flight_end = "tf"``: the engines cut there).
-    A time given twice marks a jump: the rows before it end there and those after start
-    there, interpolated apart (``interpolation``: a cubic spline through each run of rows,
-    not-a-knot, or linear). The optimal-control solve writes one from its optimum
-    (robust_ascent.optimal.output.replay_config)."""
+    table's first time its first values, after its last time its last values. The table's
+    last time is the law's tf: with ``mission.flight_end = "tf"`` the engines cut there (a
+    "speed" or "energy" cut-off ends the flight when it is met instead). A time given twice
+    marks a jump: the rows before it end there and those after start there, interpolated
+    apart (``interpolation``: a cubic spline through each run of rows, not-a-knot, or
+    linear); from one row to the next the azimuth turns the short way. The optimal-control
+    solve writes one from its optimum (robust_ascent.optimal.output.replay_config)."""
 
     time_s: list[float] = Field(min_length=2, max_length=MAX_STEERING_POINTS)
     pitch_deg: list[float] = Field(min_length=2, max_length=MAX_STEERING_POINTS)

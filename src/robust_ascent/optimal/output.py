@@ -20,7 +20,7 @@ import casadi as ca
 import numpy as np
 from scipy.interpolate import CubicSpline
 
-from robust_ascent.errors import ConfigError
+from robust_ascent.errors import RobustAscentError
 from robust_ascent.guidance import law_named
 from robust_ascent.optimal.solve import OptimalResult
 from robust_ascent.physics.orbit import orbit_elements
@@ -215,13 +215,13 @@ def steering_table(result: OptimalResult, table: dict[str, np.ndarray]) -> dict[
     time_s = table["time_s"]
     phase = table["phase"].astype(int)
     pitch = table["pitch_deg"]
-    azimuth = np.degrees(np.unwrap(np.radians(table["thrust_azimuth_deg"])))
     vertical = np.cos(np.radians(pitch)) < VERTICAL_AXIS_COS
     if np.all(vertical):
         raise ValueError("the optimum's thrust axis is vertical throughout: no azimuth to fly")
     defined = np.flatnonzero(~vertical)
-    azimuth = azimuth[defined[np.minimum(np.searchsorted(defined, np.arange(azimuth.size)),
-                                         defined.size - 1)]]
+    azimuth = table["thrust_azimuth_deg"][
+        defined[np.minimum(np.searchsorted(defined, np.arange(pitch.size)), defined.size - 1)]]
+    azimuth = np.unwrap(azimuth, period=360.0)
     times: list[float] = []
     pitches: list[float] = []
     azimuths: list[float] = []
@@ -246,6 +246,7 @@ def replay_config(config: Any, result: OptimalResult,
     table = table if table is not None else history(result)
     data = config.toml_data()
     data["guidance"] = {"law": "tabulated", "steering": steering_table(result, table)}
+    data["mission"]["flight_end"] = "tf"  # the engines cut at the optimum's final time
     if data["guidance"]["steering"]["t1_s"] is None:
         del data["guidance"]["steering"]["t1_s"]
     return type(config).model_validate(data)
@@ -259,7 +260,7 @@ def replay(config: Any, result: OptimalResult, table: dict[str, np.ndarray]
     try:
         replayed = replay_config(config, result, table)
         flown = simulate(replayed, np.zeros((1, 0))).summary(0)
-    except (ConfigError, ValueError) as exc:
+    except (RobustAscentError, ValueError) as exc:
         return None, {"error": str(exc)}
     final = flown["final"]
     entry: dict[str, Any] = {

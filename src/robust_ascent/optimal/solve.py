@@ -209,8 +209,10 @@ def _guess_flight(config: Config) -> tuple[dict[str, np.ndarray], float]:
     turn = angle + omega * t
     position, velocity = inertial_from_earth_fixed(radius[:, None] * up, v_rel, turn, omega)
     thrust_axis, _ = inertial_from_earth_fixed(axis, np.zeros_like(axis), turn, 0.0)
-    t1 = (float(plan.designs[0, law.design_names.index("t1_s")])
-          if "t1_s" in law.design_names else float("nan"))
+    # the law's staging time (a tabulated law's from its table); nan where nothing stages
+    t1 = float(law.flight(plan.designs, config).staging_time_s[0])
+    if not math.isfinite(t1):
+        t1 = float("nan")
     return ({"time_s": t, "position_m": position, "velocity_mps": velocity,
              "mass_kg": table["mass_kg"], "thrust_axis": thrust_axis}, t1)
 

@@ -82,6 +82,8 @@ class OptimizationResult:
             data["weighted_sum_best"] = self.weighted_sum_best
         if self.polish is not None:
             data["polish"] = self.polish
+        if "bound" in self.extra:  # the optimal-control bound (studies.bound.design_bound)
+            data["bound"] = self.extra["bound"]
 
         return strict_json(data)  # JSON has no NaN or infinity: a design whose samples fail
 

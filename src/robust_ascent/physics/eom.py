@@ -51,13 +51,14 @@ from robust_ascent.physics.state import (
 
 Rhs = namedtuple("Rhs", ["thrust_vac_n", "exit_area_m2", "mass_flow_kgps", "vertical",
                          "holding", "law", "cd_scale", "cl_scale", "alpha_max_rad",
-                         "alpha_min_q_pa", "q_alpha_max_parad"])
+                         "alpha_min_q_pa", "q_alpha_max_parad", "segment_start_s"])
 """The constants of the right-hand side during one flight segment, built once per segment
 (physics.flight.segment_rhs): the burning engines' summed vacuum thrust, exit area and mass
 flow (eq. 3-6), the vertical-rise and heading-hold flags, the guidance law's code
 (physics.guidance), the C_D and C_L factors of the trajectory (1 for the nominal vehicle),
 and the attitude limits (``flown_alpha_rad``; inf: none): |alpha| at most alpha_max_rad
-where q >= alpha_min_q_pa, and q |alpha| at most q_alpha_max_parad (Pa rad).
+where q >= alpha_min_q_pa, and q |alpha| at most q_alpha_max_parad (Pa rad), and when the
+segment starts (s: a steering table's jump at a segment's end belongs to the next one).
 
 Scalars only. The right-hand side's other inputs travel beside it, each as it is cheapest for
 numba: the law's state (``law_state``, one tuple of floats: physics.guidance.law_state) and
@@ -128,7 +129,7 @@ def attitude_out_of_plane(t_s, s, rhs, law_state, tables):
                                              env[ENV_ATMOSPHERE_SPACING_M])
     q = 0.5 * density * v * v
     if rhs.law == TABULATED:
-        theta, chi = tabulated_direction_rad(t_s, tables.steering)
+        theta, chi = tabulated_direction_rad(t_s, tables.steering, rhs.segment_start_s)
     else:
         theta, chi = steering_rad(law_state, t_s, s[LONGITUDE], s[LATITUDE],
                                   env[ENV_ROTATION_RATE_RADPS])

@@ -285,7 +285,7 @@ def segment_rhs(i, k, traj, segs, holding, env):
     return Rhs(segs.thrust_vac[i, k], segs.exit_area[i, k], segs.mdot[i, k],
                segs.vertical[i, k], holding, traj.law[i], traj.aero_scale[i, 0],
                traj.aero_scale[i, 1], env[ENV_ALPHA_MAX_RAD], env[ENV_ALPHA_MIN_Q_PA],
-               env[ENV_Q_ALPHA_MAX_PARAD])
+               env[ENV_Q_ALPHA_MAX_PARAD], segs.end[i, k - 1] if k > 0 else 0.0)
 
 
 @inline_kernel
@@ -293,7 +293,7 @@ def released(rhs):
     """``rhs`` with the heading hold released."""
     return Rhs(rhs.thrust_vac_n, rhs.exit_area_m2, rhs.mass_flow_kgps, rhs.vertical, False,
                rhs.law, rhs.cd_scale, rhs.cl_scale, rhs.alpha_max_rad, rhs.alpha_min_q_pa,
-               rhs.q_alpha_max_parad)
+               rhs.q_alpha_max_parad, rhs.segment_start_s)
 
 
 @kernel

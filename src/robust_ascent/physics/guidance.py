@@ -130,16 +130,21 @@ STEERING_COLUMNS = 10
 
 
 @inline_kernel
-def tabulated_direction_rad(t_s: float, steering: np.ndarray) -> tuple[float, float]:
+def tabulated_direction_rad(t_s: float, steering: np.ndarray,
+                            segment_start_s: float) -> tuple[float, float]:
     """(pitch above the local horizontal, azimuth of the thrust from east towards north) of
-    the steering table at t: the row whose interval holds t (by bisection on the starts;
-    rows are in time order and contiguous but where the table jumps), held at the table's
-    first and last values outside it."""
+    the steering table at t, in a flight segment that starts at ``segment_start_s``: the row
+    whose interval holds t (by bisection on the starts, which increase), held at the
+    table's first and last values outside it. A time where the table jumps ends a segment
+    (the law's pitch events): there the row before the jump is the segment's that ends and
+    the row after it the segment's that starts, so that a step's last stage at the jump
+    flies the control of its own side."""
     lo = 0
     hi = steering.shape[0] - 1
-    while lo < hi:  # the last row that starts at or before t
+    while lo < hi:  # the last row that starts before t (at t, where t starts the segment)
         mid = (lo + hi + 1) // 2
-        if steering[mid, STEER_START] <= t_s:
+        start = steering[mid, STEER_START]
+        if start < t_s or (start == t_s and t_s <= segment_start_s):
             lo = mid
         else:
             hi = mid - 1

@@ -113,7 +113,7 @@ def bound_figure(bound: BoundStudy) -> Any:
         # alpha is measured from a velocity near the vertical (or at rest): left out there
         steep = ((b.history["relative_flight_path_angle_deg"] > 85.0)
                  | (b.history["relative_speed_mps"] < 10.0))
-        label = f"optimum, {b.label.split(' (')[0]}: {b.final_mass_kg / 1e3:,.2f} t"
+        label = f"optimum, {b.label}: {b.final_mass_kg / 1e3:,.2f} t"
         style = {"color": f"C{k}", "lw": 1.6}
         axes[0].plot(t, b.history["pitch_deg"], label=label, **style)
         axes[1].plot(t, np.where(steep, np.nan, b.history["angle_of_attack_deg"]), **style)

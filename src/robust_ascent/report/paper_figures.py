@@ -379,7 +379,8 @@ def figure_captions(rep: Reproduction) -> dict[str, str]:
             "Figure 18 (beyond the paper): pitch, |angle of attack| and dynamic pressure "
             "against time of the optimal control under each bound's limits (solid: "
             + "; ".join(b.label for b in rep.bound.bounds)
-            + ") and of the closed-loop designs' nominal flights (dashed); final masses in the "
+            + "; the second the closed-loop deterministic optimum's own peaks) and of the "
+            "closed-loop designs' nominal flights (dashed); final masses in the "
             "legend. The angle of attack of the optima is left out while their velocity is "
             "within 5 deg of the vertical or below 10 m/s (it means little there).")
     return captions

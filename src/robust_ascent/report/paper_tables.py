@@ -129,7 +129,7 @@ def guided_markdown(rows: list[dict[str, Any]]) -> str:
 def bound_markdown(bound: BoundStudy) -> str:
     """The optimal-control bounds (one line each) and the closed-loop designs' gaps to them:
     one row per design, its peak loads, and per bound the gap (bound less design, kg)."""
-    lines = ["| bound | limits | status | final mass (kg) | mesh tolerance (kg) | solve (s) |",
+    lines = ["| bound | limits | status | final mass (kg) | to within (kg) | solve (s) |",
              "|---|---|---|---|---|---|"]
     for b in bound.bounds:
         label = b.label.replace("|", "\\|")  # a pipe would end the cell
@@ -143,6 +143,7 @@ def bound_markdown(bound: BoundStudy) -> str:
     for r in bound.table:
         gaps = " | ".join(f"{r[f'gap_{b.name}_kg']:+,.1f}"
                           + ("" if r[f"within_{b.name}"] else " (beyond its limits)")
+                          + ("" if b.status == "optimal" else f" (bound {b.status})")
                           for b in bound.bounds)
         lines.append(f"| {r['design']}{'' if r['reached'] else ' (misses the target)'} | "
                      f"{r['final_mass_kg']:,.1f} | {r['max_dynamic_pressure_kpa']:.2f} | "

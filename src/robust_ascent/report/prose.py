@@ -246,7 +246,7 @@ GUIDED_TEXT = (
 
 def bound_text(bound: BoundStudy) -> str:
     """What the optimal-control bound is and what its gaps say (or why it was not solved)."""
-    if bound.skipped is not None:
+    if bound.skipped is not None and not bound.bounds:
         return f"Not solved in this run: {bound.skipped}."
     text = ("The best any guidance could fly: the optimal control of the same vehicle, model "
             "and target (ascent optimal: direct collocation of eq. (1) over the same tables, "
@@ -260,6 +260,8 @@ def bound_text(bound: BoundStudy) -> str:
         text += (" Not converged: " + ", ".join(
             f"{b.name} ({b.status}: {b.message})" for b in bound.bounds
             if b.name in unsettled) + "; its mass is the last mesh's.")
+    if bound.skipped is not None:
+        text += f" Not solved: {bound.skipped}."
     return text
 
 

@@ -82,9 +82,8 @@ def run_bound_study(config: Config, guided: GuidedStudy, quick: bool,
     plans = [
         ("alpha", f"|alpha| <= {ALPHA_LIMIT_DEG:g} deg", {"max_alpha_deg": ALPHA_LIMIT_DEG},
          config.optimal.mass_tolerance_kg),
-        ("envelope", f"q <= {envelope['max_dynamic_pressure_kpa']:.1f} kPa, q|alpha| <= "
-                     f"{envelope['max_q_alpha_kpa_deg']:.0f} kPa deg (the closed-loop "
-                     "deterministic optimum's peaks)",
+        ("envelope", f"q <= {envelope['max_dynamic_pressure_kpa']:.2f} kPa, q|alpha| <= "
+                     f"{envelope['max_q_alpha_kpa_deg']:.1f} kPa deg",
          {"max_dynamic_pressure_kpa": envelope["max_dynamic_pressure_kpa"],
           "max_q_alpha_kpa_deg": envelope["max_q_alpha_kpa_deg"]},
          max(config.optimal.mass_tolerance_kg, ENVELOPE_MASS_TOLERANCE_KG)),
@@ -96,8 +95,11 @@ def run_bound_study(config: Config, guided: GuidedStudy, quick: bool,
         try:
             result = timed(f"optimal-control bound, {name}", partial(solve_optimal,
                                                                       bound_config))
-        except RobustAscentError as exc:
-            return BoundStudy(histories=histories, skipped=f"the {name} bound: {exc}")
+        except RobustAscentError as exc:  # the bounds solved so far stand
+            study = BoundStudy(bounds=bounds, histories=histories,
+                               skipped=f"the {name} bound: {exc}")
+            study.table = bound_table(guided, bounds, peaks) if bounds else []
+            return study
         if result.status == "interrupted":
             raise KeyboardInterrupt
         bounds.append(Bound(name=name, label=label, limits=limits, status=result.status,
@@ -132,3 +134,24 @@ def bound_table(guided: GuidedStudy, bounds: list[Bound],
             row[f"within_{bound.name}"] = _within(peaks[name], bound.limits)
         rows.append(row)
     return rows
+
+
+def design_bound(config: Config, design: Any) -> dict[str, Any]:
+    """The optimum under a design's own peak q and q |alpha| (its nominal flight under the
+    configuration's law), and the design's gap to it: what ``ascent optimize --bound``
+    states. CasADi must be installed (``casadi_available``)."""
+    from robust_ascent.optimal.solve import solve_optimal  # deferred: loads CasADi
+
+    flown = simulate(config, [design])
+    assert flown.loads is not None
+    peaks = _peaks(flown.loads)
+    limits = {"max_dynamic_pressure_kpa": peaks["max_dynamic_pressure_kpa"],
+              "max_q_alpha_kpa_deg": peaks["max_q_alpha_kpa_deg"]}
+    tick = time.perf_counter()
+    result = solve_optimal(_bound_config(
+        config, limits, False, max(config.optimal.mass_tolerance_kg, ENVELOPE_MASS_TOLERANCE_KG)))
+    mass = float(flown.mass_kg[0])
+    return {"limits": limits, "status": result.status, "message": result.message,
+            "final_mass_kg": result.final_mass_kg, "solve_s": time.perf_counter() - tick,
+            "design_final_mass_kg": mass, "design_reached": bool(flown.reached()[0]),
+            "gap_kg": result.final_mass_kg - mass}
