@@ -153,6 +153,7 @@ def test_command_writes_its_outputs(tmp_path, capsys) -> None:
 
 @pytest.mark.parametrize("args, words", [
     (["--max-alpha", "-1"], "--max-alpha -1"),
+    (["--max-q", "nan"], "--max-q nan: give a finite number"),
     (["--intervals", "1"], "--intervals 1"),
     (["--speed-frame", "relative"], "state target"),
 ])

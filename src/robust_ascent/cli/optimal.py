@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import importlib.util
 import json
+import math
 import sys
 from pathlib import Path
 
@@ -36,6 +37,9 @@ def cmd_optimal(args: argparse.Namespace) -> int:
     cfg = load_cli_config(args)
     update = {field: getattr(args, flag) for flag, field in LIMIT_FLAGS
               if getattr(args, flag) is not None}
+    for flag, field in LIMIT_FLAGS:
+        if field in update and not math.isfinite(update[field]):
+            raise ConfigError(f"--{flag.replace('_', '-')} {update[field]}: give a finite number")
     if args.speed_frame is not None:
         if cfg.mission.target.orbit is not None:
             raise ConfigError("--speed-frame applies to a state target; the config's target "
