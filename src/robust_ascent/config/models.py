@@ -11,10 +11,18 @@ import math
 import re
 from typing import TYPE_CHECKING, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    ValidationError,
+    field_validator,
+    model_validator,
+)
 
+from robust_ascent.config.messages import describe_validation_error, reject_non_finite
 from robust_ascent.config.uncertainty import OneLine, Uncertainty
-from robust_ascent.errors import DesignError
+from robust_ascent.errors import ConfigError, DesignError
 from robust_ascent.flight_end import FLIGHT_ENDS, flight_end_help
 from robust_ascent.guidance import LAWS, all_law_settings, law_of
 from robust_ascent.physics.flight import METHOD_NAMES
@@ -583,6 +591,74 @@ class OptimalControl(_Strict):
     time_limit_s: float = Field(120.0, gt=0, le=86400, description="s: IPOPT's limit per mesh")
 
 
+STATE_TARGETS = ("altitude_m", "speed_mps", "flight_path_angle_deg", "velocity_frame")
+
+
+def make_room_for_the_targets(base: dict[str, Any], changes: dict[str, Any]) -> None:
+    """A target is a state or an orbit, a direction an azimuth or an inclination: what the
+    file gives of one replaces the base's other, which a partial file could not remove."""
+    new_mission = changes.get("mission")
+    base_mission = base.get("mission")
+    if not isinstance(new_mission, dict) or not isinstance(base_mission, dict):
+        return
+    new_target = new_mission.get("target")
+    base_target = base_mission.get("target")
+    if isinstance(new_target, dict) and isinstance(base_target, dict):
+        if "orbit" in new_target:
+            for key in STATE_TARGETS:
+                if key not in new_target:
+                    base_target.pop(key, None)
+        elif any(key in new_target for key in STATE_TARGETS):
+            base_target.pop("orbit", None)
+    orbit = new_target.get("orbit") if isinstance(new_target, dict) else None
+    if isinstance(orbit, dict) and "inclination_deg" in orbit:
+        base_mission.pop("launch_azimuth_deg", None)
+    if "launch_azimuth_deg" in new_mission and isinstance(base_target, dict):
+        base_orbit = base_target.get("orbit")
+        if isinstance(base_orbit, dict):
+            base_orbit.pop("inclination_deg", None)
+
+
+def merge_tables(into: dict[str, Any], changes: dict[str, Any]) -> None:
+    """``changes`` into ``into``: tables merge key by key, at any depth; any other value,
+    arrays included (the vehicle's elements), replaces the old whole."""
+    stack = [(into, changes)]
+    while stack:  # iterative: a changed table may be nested deep
+        table, given = stack.pop()
+        for key, value in given.items():
+            if isinstance(value, dict) and isinstance(table.get(key), dict):
+                stack.append((table[key], value))
+            else:
+                table[key] = value
+
+
+def _nested(changes: dict[str, Any]) -> dict[str, Any]:
+    """Dotted keys (``"vehicle.payload_mass_kg"``) as nested tables, merged in order."""
+    out: dict[str, Any] = {}
+    for key, value in changes.items():
+        if not isinstance(key, str) or not key or any(not part for part in key.split(".")):
+            raise ConfigError(f"config: {key!r}: give a field's dotted path, such as "
+                              "'vehicle.payload_mass_kg'")
+        *parents, last = key.split(".")
+        table: dict[str, Any] = {}
+        leaf = table
+        for part in parents:
+            leaf[part] = {}
+            leaf = leaf[part]
+        leaf[last] = _plain(value)
+        merge_tables(out, table)
+    return out
+
+
+def _plain(value: Any) -> Any:
+    """Mappings as dicts and tuples as lists, at any depth: what a TOML file would give."""
+    if isinstance(value, dict):
+        return {k: _plain(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_plain(v) for v in value]
+    return value
+
+
 class Config(_Strict):
     """A whole run configuration: the vehicle, its mission, the Earth model and numerics."""
 
@@ -594,6 +670,25 @@ class Config(_Strict):
     numerics: Numerics = Numerics()
     uncertainty: Uncertainty = Field(default_factory=Uncertainty)
     optimal: OptimalControl = OptimalControl()
+
+    def replace(self, changes: dict[str, Any] | None = None, /, **tables: Any) -> Config:
+        """A new configuration with ``changes`` applied, validated as a whole as a config file
+        is: keys are dotted paths (``{"vehicle.payload_mass_kg": 500.0}``) or tables
+        (``{"vehicle": {"payload_mass_kg": 500.0}}``); tables merge key by key, any other
+        value (the list of elements included) replaces the old; keyword arguments are
+        top-level tables (``replace(numerics={"tolerance": 1e-9})``). A state target given
+        replaces an orbit and the other way round, as in a file over ``base``. Raises
+        ConfigError with the one-line message ``ascent config check`` gives such a file."""
+        given = _nested({**(changes or {}), **tables})
+        reject_non_finite(given, "config")
+        data = self.toml_data()
+        make_room_for_the_targets(data, given)
+        merge_tables(data, given)
+        try:
+            return type(self).model_validate(data)
+        except ValidationError as exc:
+            raise ConfigError(f"config: {describe_validation_error(exc, model=Config)}") \
+                from None
 
     def toml_data(self) -> dict[str, Any]:
         """The configuration as TOML-ready data, without the settings that do not apply (the
