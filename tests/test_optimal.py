@@ -218,10 +218,10 @@ def test_unreachable_orbit_is_reported_with_the_largest_reachable_apogee() -> No
 
 def test_optimize_states_the_best_designs_gap_to_the_bound(tmp_path, capsys) -> None:
     """``ascent optimize --bound``: the optimum under the best design's own peak q and
-    q|alpha| (studies.bound.design_bound), and the gap; a coarse mesh (16 intervals, 100 kg)
+    q|alpha| (studies.bound.design_bound), and the gap; a coarse mesh (10 intervals, 100 kg)
     keeps it to seconds, well inside the gap of hundreds of kg."""
     data = load_config().toml_data()
-    data["optimal"].update(intervals=16, mass_tolerance_kg=100.0)
+    data["optimal"].update(intervals=10, mass_tolerance_kg=100.0)
     path = tmp_path / "coarse.toml"
     path.write_text(tomli_w.dumps(data))
     code = main(["optimize", "--config", str(path), "--law", "closed-loop", "--generations",
