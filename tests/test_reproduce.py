@@ -118,3 +118,16 @@ def test_bad_arguments_are_one_line(args, expected, capsys, tmp_path):
     err = capsys.readouterr().err
     assert expected in err and err.count("\n") == 1
     assert not (tmp_path / "x").exists()
+
+
+def test_without_casadi_the_report_says_the_bound_was_not_solved(monkeypatch):
+    """The main job without the optional extra: the bound stage returns at once, saying how
+    to get it, and the report's section says it was not solved (no table, no Figure 18)."""
+    from robust_ascent.report.prose import bound_text
+    from robust_ascent.studies import bound
+
+    monkeypatch.setattr(bound, "casadi_available", lambda: False)
+    study = bound.run_bound_study(None, None, True, lambda name, work: work())  # type: ignore[arg-type]
+    assert study.bounds == [] and study.table == []
+    text = bound_text(study)
+    assert text.startswith("Not solved in this run") and "robust-ascent[optimal]" in text
