@@ -4,10 +4,14 @@ edit is validated as a file is, and a bad one raises the one-line message that
 
 from __future__ import annotations
 
+import copy
+import tomllib
+
 import pytest
+import tomli_w
 
 from robust_ascent.cli import main
-from robust_ascent.config import config_to_toml, load_config
+from robust_ascent.config import config_to_toml, default_config_text, load_config, parse_config
 from robust_ascent.errors import ConfigError
 
 
@@ -62,3 +66,31 @@ def test_load_config_takes_a_name_or_text(config) -> None:
     assert load_config(config_to_toml(config)) == config
     with pytest.raises(ConfigError, match="nor is it a packaged vehicle"):
         load_config("no-such-vehicle")
+
+
+@pytest.mark.parametrize("vehicle", ["paper-slv", "delta-iii"])
+def test_every_field_the_fuzz_suite_sets_says_the_same(vehicle) -> None:
+    """Every leaf of the packaged config outside arrays (a dotted path names it) at each of
+    the fuzz suite's edge values (tests/test_fuzz.py: EDGE_VALUES), once through
+    ``Config.replace`` and once written in a file: both accept it, or both raise the same
+    one-line message."""
+    from fuzz_support import node, paths
+    from test_fuzz import EDGE_VALUES
+
+    base = tomllib.loads(default_config_text(vehicle))
+    config = parse_config(default_config_text(vehicle))
+    leaves = [p for p in paths(base) if all(isinstance(part, str) for part in p)
+              and not isinstance(node(base, p), dict | list)]
+    assert len(leaves) >= 30
+    for path in leaves:
+        for value in EDGE_VALUES:
+            doc = copy.deepcopy(base)
+            node(doc, path[:-1])[path[-1]] = value
+            try:
+                from_file = parse_config(tomli_w.dumps(doc))
+            except ConfigError as exc:
+                with pytest.raises(ConfigError) as edited:
+                    config.replace({".".join(path): value})
+                assert str(edited.value) == str(exc), (path, value)
+            else:
+                assert config.replace({".".join(path): value}) == from_file, (path, value)
