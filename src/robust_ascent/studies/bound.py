@@ -61,6 +61,16 @@ def _peaks(loads: Any) -> dict[str, float]:
             "max_alpha_deg": float(loads.max_angle_of_attack_deg[0])}
 
 
+def _envelope_limits(peaks: dict[str, float]) -> dict[str, float]:
+    """A flight's own peak q and q |alpha| as the bound's limits (its load envelope)."""
+    return {"max_dynamic_pressure_kpa": peaks["max_dynamic_pressure_kpa"],
+            "max_q_alpha_kpa_deg": peaks["max_q_alpha_kpa_deg"]}
+
+
+def _envelope_tolerance_kg(config: Config) -> float:
+    return max(config.optimal.mass_tolerance_kg, ENVELOPE_MASS_TOLERANCE_KG)
+
+
 def run_bound_study(config: Config, guided: GuidedStudy, quick: bool,
                     timed: Callable[[str, Callable[[], Any]], Any]) -> BoundStudy:
     """Solve the two bounds and measure each guided design's gap to them; an empty study
@@ -84,9 +94,7 @@ def run_bound_study(config: Config, guided: GuidedStudy, quick: bool,
          config.optimal.mass_tolerance_kg),
         ("envelope", f"q <= {envelope['max_dynamic_pressure_kpa']:.2f} kPa, q|alpha| <= "
                      f"{envelope['max_q_alpha_kpa_deg']:.1f} kPa deg",
-         {"max_dynamic_pressure_kpa": envelope["max_dynamic_pressure_kpa"],
-          "max_q_alpha_kpa_deg": envelope["max_q_alpha_kpa_deg"]},
-         max(config.optimal.mass_tolerance_kg, ENVELOPE_MASS_TOLERANCE_KG)),
+         _envelope_limits(envelope), _envelope_tolerance_kg(config)),
     ]
     bounds: list[Bound] = []
     for name, label, limits, tolerance in plans:
@@ -144,12 +152,9 @@ def design_bound(config: Config, design: Any) -> dict[str, Any]:
 
     flown = simulate(config, [design])
     assert flown.loads is not None
-    peaks = _peaks(flown.loads)
-    limits = {"max_dynamic_pressure_kpa": peaks["max_dynamic_pressure_kpa"],
-              "max_q_alpha_kpa_deg": peaks["max_q_alpha_kpa_deg"]}
+    limits = _envelope_limits(_peaks(flown.loads))
     tick = time.perf_counter()
-    result = solve_optimal(_bound_config(
-        config, limits, False, max(config.optimal.mass_tolerance_kg, ENVELOPE_MASS_TOLERANCE_KG)))
+    result = solve_optimal(_bound_config(config, limits, False, _envelope_tolerance_kg(config)))
     mass = float(flown.mass_kg[0])
     return {"limits": limits, "status": result.status, "message": result.message,
             "final_mass_kg": result.final_mass_kg, "solve_s": time.perf_counter() - tick,
