@@ -447,7 +447,9 @@ def _argv_strategy(command: str, files: dict[str, list[str]]) -> st.SearchStrate
                 lambda parts: ["config", *[x for p in parts for x in p]]),
         )
     if command == "simulate":
-        options = [*_common(files), _flag("--step", [*NUMBERS, "0.001", "60", "61", "1e-9"])]
+        options = [*_common(files), _flag("--step", [*NUMBERS, "0.001", "60", "61", "1e-9"]),
+                   _flag("--outputs", ["all", "staging", "max_g", "", ",", "staging,hold_release",
+                                       "x" * 300, "max_q_alpha,,all"])]
     elif command == "montecarlo":
         options = [*_common(files), *_batch_flags(files),
                    _flag("--samples", small), _flag("--sampler", ["mc", "lhs", "sobol", "x"]),
@@ -455,6 +457,9 @@ def _argv_strategy(command: str, files: dict[str, list[str]]) -> st.SearchStrate
                    _flag("--probability", ["0", "1", "0.5", "nan", "-1", "2", "inf", "abc",
                                            "1e-300", "0.99865"]),
                    _flag("--stop-ci-width", ["-1", "0", "nan", "inf", "100", "abc", "1e-300"]),
+                   _flag("--outputs", ["all", "staging", "max_g", "", ",", "staging,hold_release",
+                                       "x" * 300, "max_q_alpha,,all"]),
+                   _flag("--format", ["npz", "parquet", "csv", ""]),
                    _bare("--payload-search")]
     elif command == "sensitivity":
         options = [*_common(files), *_batch_flags(files), _flag("--samples", small)]

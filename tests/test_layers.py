@@ -22,27 +22,31 @@ import robust_ascent
 PACKAGE = Path(robust_ascent.__file__).parent
 LAYERS: tuple[tuple[str, ...], ...] = (
     ("robust_ascent.physics", "robust_ascent.errors", "robust_ascent.interrupts",
-     "robust_ascent.jsonable"),
+     "robust_ascent.jsonable", "robust_ascent.version"),
     ("robust_ascent.data", "robust_ascent.staging", "robust_ascent.flight_end",
      "robust_ascent.executors"),
     ("robust_ascent.guidance",),
     ("robust_ascent.config",),
     ("robust_ascent.plan",),
-    ("robust_ascent.simulate",),
+    ("robust_ascent.simulate", "robust_ascent.derived"),
     ("robust_ascent.reference", "robust_ascent.uncertainty"),
     ("robust_ascent.optimize", "robust_ascent.optimal"),
     ("robust_ascent.studies",),
     ("robust_ascent.report",),
+    ("robust_ascent.api",),
     ("robust_ascent.cli", "robust_ascent.entry", "robust_ascent.__main__"),
     ("robust_ascent",),  # the package's face: load_config, simulate
 )
 """Bottom to top; a module belongs to the layer of the longest prefix that names it."""
-DEFERRED = ("matplotlib", "dask", "distributed", "SALib", "casadi")
+DEFERRED = ("matplotlib", "dask", "distributed", "SALib", "casadi", "pandas", "pyarrow",
+            "IPython")
 """Heavy optional libraries a function may import where it needs them, with a comment that
 starts "# deferred" and says why."""
 DEFERRED_WITHIN = {
     "robust_ascent.entry": ("robust_ascent.cli",),
-    "robust_ascent": ("robust_ascent.config", "robust_ascent.simulate"),
+    "robust_ascent": ("robust_ascent.config", "robust_ascent.simulate", "robust_ascent.api"),
+    "robust_ascent.api.results": ("robust_ascent.optimal",),
+    "robust_ascent.api.runs": ("robust_ascent.optimal",),
     "robust_ascent.cli.optimal": ("robust_ascent.optimal", "robust_ascent.report.optimal"),
     "robust_ascent.studies.bound": ("robust_ascent.optimal",),
 }

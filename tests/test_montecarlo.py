@@ -133,7 +133,7 @@ def test_optional_stop_is_the_same_for_any_chunk_size(config):
 def test_optional_stop_runs_on_while_the_interval_is_wide(config):
     mc = run_montecarlo(config, samples=2500, seed=2, chunk_size=500, stop_ci_width_m=1.0)
     assert not mc.stopped_early and mc.samples == 2500
-    with pytest.raises(ConfigError, match="needs --sampler mc or sobol"):
+    with pytest.raises(ConfigError, match="needs sampler mc or sobol"):
         run_montecarlo(config, samples=100, sampler="lhs", stop_ci_width_m=10.0)
 
 

@@ -10,9 +10,10 @@ import re
 
 import pytest
 
+from robust_ascent.api.progress import ProgressLines, duration, progress_interval
 from robust_ascent.cli import main
 from robust_ascent.cli.optimize import objective_rows, ordinal
-from robust_ascent.cli.progress import ProgressLines, StageProgress, duration, progress_interval
+from robust_ascent.cli.progress import StageProgress
 
 LINE = re.compile(r"progress: (?:(?P<stage>[^:]+): )?(?P<done>[\d,]+)/(?P<total>[\d,]+) "
                   r"(?P<unit>trajectories|generations) \([\d.]+%\)"

@@ -3,7 +3,10 @@
 Implements and extends "Robust Optimum Trajectory Design of a Satellite Launch Vehicle in the
 Presence of Uncertainties": the 3-DOF model of eq. (1)-(11), batched and compiled.
 
-Importing the package is cheap: ``load_config``, ``simulate`` and their types load numpy,
+The Python API is ``robust_ascent.api`` (every command as a function, with result objects);
+``load_config`` and ``simulate`` are here as well.
+
+Importing the package is cheap: ``load_config``, ``simulate``, ``api`` and their types load numpy,
 scipy, numba and pydantic on first use (PEP 562), so that the ``ascent`` command can take
 Ctrl-C before any of them loads (robust_ascent.entry).
 """
@@ -12,15 +15,17 @@ from __future__ import annotations
 
 import sys
 
+from robust_ascent.version import __version__ as __version__
+
 TYPE_CHECKING = False  # typing.TYPE_CHECKING without loading typing (mypy reads the name)
 if TYPE_CHECKING:
     from typing import Any
 
+    from robust_ascent import api
     from robust_ascent.config import Config, load_config
     from robust_ascent.simulate import SimulationResult, simulate
 
-__all__ = ["Config", "SimulationResult", "load_config", "simulate"]
-__version__ = "0.1.0"
+__all__ = ["Config", "SimulationResult", "api", "load_config", "simulate"]
 
 
 def __getattr__(name: str) -> Any:
@@ -35,6 +40,10 @@ def __getattr__(name: str) -> Any:
         from robust_ascent.simulate import SimulationResult, simulate
 
         globals().update(SimulationResult=SimulationResult, simulate=simulate)
+    elif name == "api":
+        import robust_ascent.api  # deferred: as above (it binds sys.modules) # noqa: F401
+
+        globals().update(api=sys.modules["robust_ascent.api"])
     else:
         raise AttributeError(f"module 'robust_ascent' has no attribute {name!r}")
     return globals()[name]

@@ -24,7 +24,7 @@ from typing import Any
 
 import numba
 
-from robust_ascent.errors import ConfigError, ExecutionError
+from robust_ascent.errors import ArgumentError, ExecutionError
 from robust_ascent.interrupts import sigint_deferred
 
 EXECUTORS: tuple[str, ...] = ("threads", "processes", "dask")
@@ -222,7 +222,7 @@ class DaskExecutor(_Windowed):
             self.__exit__()
             where = f"scheduler {scheduler}" if scheduler else "a LocalCluster"
             reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-            raise ConfigError(f"--scheduler: cannot use {where}: {reason}") from None
+            raise ArgumentError("scheduler", f": cannot use {where}: {reason}") from None
         except KeyboardInterrupt:
             self.__exit__()  # close what was started before the Ctrl-C
             raise
@@ -264,11 +264,11 @@ def make_executor(name: str, workers: int | None = None, scheduler: str | None =
                   ) -> Executor:
     """An executor by name: 'threads', 'processes' or 'dask'."""
     if name not in EXECUTORS:
-        raise ConfigError(f"--executor {name}: choose one of {', '.join(EXECUTORS)}")
+        raise ArgumentError("executor", f"{name}: choose one of {', '.join(EXECUTORS)}")
     if workers is not None and not 1 <= workers <= MAX_WORKERS:
-        raise ConfigError(f"--workers {workers}: must be within 1-{MAX_WORKERS}")
+        raise ArgumentError("workers", f"{workers}: must be within 1-{MAX_WORKERS}")
     if scheduler and name != "dask":
-        raise ConfigError("--scheduler applies to --executor dask only")
+        raise ArgumentError("scheduler", "applies to {executor} dask only", ("executor",))
     if name == "threads":
         return ThreadExecutor(workers)
     if name == "processes":

@@ -85,6 +85,7 @@ class FlightPlan:
     designs: np.ndarray  # (N, law.size), rows in the order of law.design_names
     elements: ElementArrays  # the vehicle flown (dispersed in a Monte Carlo)
     separation_s: np.ndarray  # (N, E) when each element separates (inf: never)
+    burnout_s: np.ndarray  # (N, E) when each burns out attached (inf: never, or separated first)
     trajectories: flight.Trajectories
     segments: flight.Segments
     burns: flight.NominalBurns
@@ -156,7 +157,7 @@ def compile_plan(
     x = answer.designs
     n = x.shape[0]
     el = elements if elements is not None else ElementArrays.nominal(config, n)
-    segments, separation = _segments(config, answer, el)
+    segments, separation, burnout = _segments(config, answer, el)
     burns = _nominal_burns(config, law, answer)
     if launch_azimuth_deg is None:
         orbit = config.mission.target.orbit
@@ -176,6 +177,7 @@ def compile_plan(
         cutoff=answer.cutoff,
     )
     return FlightPlan(law=law, designs=x, elements=el, separation_s=separation,
+                      burnout_s=burnout,
                       trajectories=trajectories, segments=segments, burns=burns,
                       tables=_tables(config, aero, law.steering_rows(config)),
                       numerics=kernel_numerics(config.numerics, step_s))
@@ -228,13 +230,14 @@ def kernel_numerics(numerics: Numerics, step_s: float | None = None) -> flight.N
     return flight.Numerics(
         method=METHODS.index(method), step_s=step, tolerance=numerics.tolerance,
         max_step_s=numerics.max_step_s, cycle_rk4_max_s=step,
-        hold_gamma_rad=math.radians(numerics.heading_hold_above_deg), track_loads=True)
+        hold_gamma_rad=math.radians(numerics.heading_hold_above_deg), track_loads=True,
+        track_derived=False)
 
 
 def _segments(config: Config, answer: LawFlight, el: ElementArrays
-              ) -> tuple[flight.Segments, np.ndarray]:
+              ) -> tuple[flight.Segments, np.ndarray, np.ndarray]:
     """The flight segments, between which the burning engines do not change (eq. 3-6), and
-    each element's separation time (N, E)."""
+    each element's separation and attached burnout times (N, E)."""
     x = answer.designs
     n = x.shape[0]
     t0 = config.mission.vertical_rise_s
@@ -274,7 +277,8 @@ def _segments(config: Config, answer: LawFlight, el: ElementArrays
         mass_drop=seg_drop,
         vertical=np.ascontiguousarray(mid < t0),
     )
-    return segments, sep
+    # burnout attached: at or before its separation (a "burnout" separation is both at once)
+    return segments, sep, np.where(burn <= sep, burn, np.inf)
 
 
 def _nominal_burns(config: Config, law: GuidanceLaw, answer: LawFlight) -> flight.NominalBurns:
@@ -285,7 +289,7 @@ def _nominal_burns(config: Config, law: GuidanceLaw, answer: LawFlight) -> fligh
         zero = np.zeros((n, 1))
         return flight.NominalBurns(end=zero, exhaust_speed=zero, tau_start=zero)
     el = ElementArrays.nominal(config, n)
-    seg, _ = _segments(config, answer, el)
+    seg, _, _ = _segments(config, answer, el)
     start = np.concatenate([np.zeros((n, 1)), seg.end[:, :-1]], axis=1)
     initial = el.liftoff_mass_kg
     burnt = np.cumsum(seg.mdot * (seg.end - start), axis=1)
@@ -314,12 +318,13 @@ def run_kernel(plan: FlightPlan, *, history: bool = False, threads: int | None =
     numba.set_parallel_chunksize(PARALLEL_CHUNK)
     try:
         rows = plan.max_steps() if history and plan.method == "rk4" else 0
+        segments = plan.segments.end.shape[1] if plan.numerics.track_derived else 0
         if history and not rows:
             # adaptive steps: a first flight counts the rows (the same steps, deterministically)
-            out = flight.empty_outputs(plan.size, 0)
+            out = flight.empty_outputs(plan.size, 0, segments)
             _fly(plan, out)
             rows = int(out.history_count.max())
-        out = flight.empty_outputs(plan.size, rows if history else 0)
+        out = flight.empty_outputs(plan.size, rows if history else 0, segments)
         _fly(plan, out)
         if history and int(out.history_count.max()) > rows:  # a bound that did not hold
             raise RuntimeError(f"history rows {int(out.history_count.max())} exceed the buffer "
@@ -396,6 +401,12 @@ def with_step(plan: FlightPlan, step_s: float) -> FlightPlan:
     numerics = plan.numerics._replace(method=flight.RK4, step_s=float(step_s),
                                       cycle_rk4_max_s=float(step_s))
     return replace(plan, numerics=numerics)
+
+
+def with_derived(plan: FlightPlan) -> FlightPlan:
+    """``plan`` flown measuring the derived outputs (``physics.flight.Numerics.track_derived``:
+    the largest axial acceleration, the hold's release, each segment's end state)."""
+    return replace(plan, numerics=plan.numerics._replace(track_derived=True))
 
 
 def without_loads(plan: FlightPlan) -> FlightPlan:

@@ -2,14 +2,17 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from robust_ascent.config import with_law
+from robust_ascent import derived
+from robust_ascent.config import load_config, with_law
 from robust_ascent.config.models import Config, Target, Tolerances
-from robust_ascent.guidance import PAPER_PITCH_PROGRAM, GuidanceLaw
+from robust_ascent.guidance import PAPER_PITCH_PROGRAM, GuidanceLaw, law_of
 from robust_ascent.jsonable import json_float
 from robust_ascent.physics import flight, peg
 from robust_ascent.physics.orbit import (
@@ -21,7 +24,7 @@ from robust_ascent.physics.orbit import (
     to_inertial,
 )
 from robust_ascent.physics.state import MASS
-from robust_ascent.plan import ElementArrays, FlightPlan, compile_plan, run_kernel
+from robust_ascent.plan import ElementArrays, FlightPlan, compile_plan, run_kernel, with_derived
 
 STATUS_NAMES = flight.STATUS_NAMES
 
@@ -54,6 +57,12 @@ class TrajectoryHistory:
             "yaw_deg": np.degrees(d[:, flight.YAW_COLUMN]),
             "dynamic_pressure_pa": d[:, flight.Q_COLUMN],
         }
+
+    def to_dataframe(self) -> Any:
+        """``as_table()`` as a pandas DataFrame, one row per sample of the history."""
+        import pandas as pd  # deferred: pandas is slow to import, and only frames need it
+
+        return pd.DataFrame(self.as_table())
 
 
 @dataclass(frozen=True)
@@ -216,6 +225,7 @@ class SimulationResult:
     aim: np.ndarray | None = None  # (N, 3) a free-injection orbit's state where each flight
     # injected: altitude m, inertial speed m/s, flight-path angle deg (the misses' reference)
     plane_misses: np.ndarray | None = None  # (N, 2) inclination and node misses, deg
+    derived: dict[str, np.ndarray] | None = None  # the outputs asked for (robust_ascent.derived)
 
     @property
     def size(self) -> int:
@@ -335,12 +345,40 @@ class SimulationResult:
             summary["guidance"] = self.guidance.summary(i)
         if self.loads is not None:
             summary["loads"] = self.loads.summary(i)
+        if self.derived:
+            summary["outputs"] = {name: json_float(values[i])
+                                  for name, values in self.derived.items()}
         return {**summary, "final": final, "orbit": orbit}
+
+    FRAME_COLUMNS = ("time_s", "altitude_m", "speed_mps", "flight_path_angle_deg",
+                     "inertial_speed_mps", "inertial_flight_path_angle_deg", "heading_deg",
+                     "longitude_deg", "latitude_deg", "mass_kg", "perigee_altitude_km",
+                     "apogee_altitude_km", "eccentricity", "inclination_deg")
+
+    def to_dataframe(self) -> Any:
+        """One row per trajectory: its design variables, status and ``reached``, final state
+        and orbit (FRAME_COLUMNS), propellant left, loads (``loads_*``) and the derived
+        outputs asked for."""
+        import pandas as pd  # deferred: pandas is slow to import, and only frames need it
+
+        columns: dict[str, Any] = {name: self.designs[:, j]
+                                   for j, name in enumerate(self.law.design_names)}
+        columns["status"] = self.status_names()
+        if self.target is not None:
+            columns["reached"] = self.reached()
+        columns.update({name: getattr(self, name) for name in self.FRAME_COLUMNS})
+        if self.propellant_left_kg is not None:
+            columns["propellant_left_kg"] = self.propellant_left_kg
+        if self.loads is not None:
+            columns.update({f"loads_{name}": getattr(self.loads, name)
+                            for name in self.loads.NAMES})
+        columns.update(self.derived or {})
+        return pd.DataFrame(columns)
 
 
 def simulate(
-    config: Config,
-    designs: object,
+    config: Config | str | Path | None = None,
+    designs: object = None,
     *,
     elements: ElementArrays | None = None,
     aero_scale: np.ndarray | None = None,
@@ -349,6 +387,7 @@ def simulate(
     threads: int | None = None,
     law: str | None = None,
     tolerances: Tolerances | None = None,
+    outputs: Sequence[str] | str | None = None,
 ) -> SimulationResult:
     """Fly each design row (the configuration's law's design variables; [t1_s, tf_s,
     theta1_deg], eq. 16, for the paper's) with the batched kernel (``numerics.method``;
@@ -359,19 +398,33 @@ def simulate(
     ``law`` names a guidance law to fly instead of the configuration's (its settings from
     the configuration where they apply). A trajectory that crashes, diverges or runs out of
     propellant before its cut-off gets a status, never an exception. ``tolerances`` (the
-    mission's by default) decide which flights ``reached()`` the target.
+    mission's by default) decide which flights ``reached()`` the target. ``outputs`` names
+    derived per-trajectory outputs (robust_ascent.derived: peaks, staging states) for
+    ``derived``.
+
+    ``config`` may also be what load_config takes (a packaged vehicle's name, a file's path,
+    TOML text; None: the packaged default); ``designs`` None flies the law's basic design.
     """
+    if not isinstance(config, Config):
+        config = load_config(config)
     if law is not None:
         config = with_law(config, law)
+    if designs is None:
+        designs = [law_of(config).basic_design(config)]
     plan = compile_plan(config, designs, elements=elements, aero_scale=aero_scale, step_s=step_s)
-    return fly(plan, config, history=history, threads=threads, tolerances=tolerances)
+    return fly(plan, config, history=history, threads=threads, tolerances=tolerances,
+               outputs=outputs)
 
 
 def fly(
     plan: FlightPlan, config: Config, *, history: bool = False, threads: int | None = None,
-    tolerances: Tolerances | None = None,
+    tolerances: Tolerances | None = None, outputs: Sequence[str] | str | None = None,
 ) -> SimulationResult:
-    """Fly a compiled plan and derive the terminal quantities."""
+    """Fly a compiled plan and derive the terminal quantities (and the derived ``outputs``
+    named: robust_ascent.derived)."""
+    names = derived.check_outputs(outputs)
+    if derived.needs_kernel(names):
+        plan = with_derived(plan)
     out = run_kernel(plan, history=history, threads=threads)
     histories = (
         tuple(TrajectoryHistory(out.history[i, : out.history_count[i]].copy())
@@ -386,7 +439,10 @@ def fly(
                                      if plan.law.closed_loop else None),
                            loads=(LoadDiagnostics.from_outputs(out.loads, out.gstate,
                                                                plan.law.closed_loop)
-                                  if plan.numerics.track_loads else None))
+                                  if plan.numerics.track_loads else None),
+                           derived=(derived.as_table(names, config,
+                                                     derived.columns(names, config, plan, out))
+                                    if names else None))
 
 
 def terminal_result(
@@ -401,6 +457,7 @@ def terminal_result(
     tolerances: Tolerances | None = None,
     guidance: GuidanceDiagnostics | None = None,
     loads: LoadDiagnostics | None = None,
+    derived: dict[str, np.ndarray] | None = None,
 ) -> SimulationResult:
     """Derive inertial speed, flight-path angle, heading and orbit from final states (N, 7),
     and the statuses: the kernel's, with 'off_target' for a flight that ended 'ok' beyond
@@ -450,6 +507,7 @@ def terminal_result(
         true_anomaly_deg=orbit["true_anomaly_deg"],
         aim=aim,
         plane_misses=plane_misses,
+        derived=derived,
     )
     return replace(result, status_code=classify(result.status_code, result.target_misses(),
                                                 config.mission.tolerances, plane_misses))

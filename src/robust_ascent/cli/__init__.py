@@ -11,7 +11,6 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from robust_ascent import __version__
 from robust_ascent.cli.common import EXIT_USAGE, Parser, parse_design
 from robust_ascent.cli.montecarlo import RUN_FLAGS, cmd_montecarlo
 from robust_ascent.cli.optimal import cmd_optimal
@@ -21,8 +20,11 @@ from robust_ascent.cli.sensitivity import cmd_sensitivity
 from robust_ascent.cli.simulate import cmd_config, cmd_simulate, cmd_study
 from robust_ascent.config.io import PACKAGED_VEHICLES, printable
 from robust_ascent.config.models import METHODS
-from robust_ascent.errors import ExecutionError, RobustAscentError
+from robust_ascent.derived import OUTPUTS, check_outputs
+from robust_ascent.errors import ArgumentError, ExecutionError, RobustAscentError
 from robust_ascent.guidance import LAWS
+from robust_ascent.report.montecarlo import SAMPLE_FORMATS
+from robust_ascent.version import __version__
 
 __all__ = ["build_parser", "main", "parse_design"]
 
@@ -150,6 +152,9 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument("--study", type=path_argument,
                      help="study TOML whose tolerances say whether the target was reached "
                      "(default: the config's [mission.tolerances])")
+    sim.add_argument("--outputs", type=output_names, default=(), metavar="NAME,...",
+                     help="derived outputs to report (its 'outputs'): all, or of "
+                     f"{', '.join(OUTPUTS)}")
     sim.add_argument("--json", action="store_true", help="print one JSON object")
     _add_out(sim, "folder for the time history (CSV) and a figure")
 
@@ -176,6 +181,12 @@ def build_parser() -> argparse.ArgumentParser:
     _add_executor(mc, "samples", "Dask scheduler address (default: start a LocalCluster)")
     mc.add_argument("--stop-ci-width", type=float, metavar="METRES",
                     help="stop once the 95%% interval of sigma(h_f) is narrower than this")
+    mc.add_argument("--outputs", type=output_names, default=(), metavar="NAME,...",
+                    help="derived per-sample outputs to record in samples.npz: all, or of "
+                    f"{', '.join(OUTPUTS)}")
+    mc.add_argument("--format", choices=SAMPLE_FORMATS, default="npz",
+                    help="how --out writes the per-sample table: samples.npz, or "
+                    "samples.parquet (needs pyarrow: pip install 'robust-ascent[parquet]')")
     mc.add_argument("--json", action="store_true", help="print one JSON object")
     _add_out(mc, "folder for samples, summary and figures (finished chunks are kept there "
              "until the end)")
@@ -269,6 +280,24 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+FLAGS = {"chunk_size": "--chunk", "stop_ci_width_m": "--stop-ci-width"}
+"""The flags whose names are not their argument's (``flag_of``)."""
+
+
+def output_names(text: str) -> tuple[str, ...]:
+    """--outputs 'a,b' -> ('a', 'b'), each checked (robust_ascent.derived)."""
+    names = tuple(part.strip() for part in text.split(",") if part.strip())
+    try:
+        return check_outputs(names)
+    except ArgumentError as exc:
+        raise argparse.ArgumentTypeError(exc.rest) from None
+
+
+def flag_of(argument: str) -> str:
+    """The command line's flag of a library argument ('samples' -> '--samples')."""
+    return FLAGS.get(argument, "--" + argument.replace("_", "-"))
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point: run a command; input errors become one line and exit status 2."""
     try:
@@ -292,7 +321,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: {printable(str(exc))}", file=sys.stderr)
         return 1
     except RobustAscentError as exc:
-        print(f"error: {printable(str(exc))}", file=sys.stderr)
+        text = exc.worded(flag_of) if isinstance(exc, ArgumentError) else str(exc)
+        print(f"error: {printable(text)}", file=sys.stderr)
         return EXIT_USAGE
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)

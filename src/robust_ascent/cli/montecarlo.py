@@ -22,7 +22,7 @@ from robust_ascent.cli.common import check_out, config_and_design, say_written
 from robust_ascent.cli.progress import ProgressBar
 from robust_ascent.errors import ConfigError
 from robust_ascent.optimize import load_study
-from robust_ascent.report.montecarlo import write_montecarlo_outputs
+from robust_ascent.report.montecarlo import require_parquet, write_montecarlo_outputs
 from robust_ascent.report.output import PARTIAL, OutputFolder
 from robust_ascent.studies.chunks import RUN_FILE, ChunkStore, ChunkWriteError, stored_run
 from robust_ascent.studies.montecarlo import drawn_histories, run_montecarlo
@@ -34,7 +34,8 @@ RUN_FLAGS = (("--config", "config"), ("--vehicle", "vehicle"), ("--law", "law"),
              ("--design", "design"), ("--study", "study"), ("--probability", "probability"),
              ("--payload-search", "payload_search"), ("--samples", "samples"),
              ("--sampler", "sampler"), ("--seed", "seed"), ("--chunk", "chunk"),
-             ("--stop-ci-width", "stop_ci_width"), ("--overwrite", "overwrite"))
+             ("--stop-ci-width", "stop_ci_width"), ("--overwrite", "overwrite"),
+             ("--outputs", "outputs"))
 """The flags that decide a run's numbers (flag, argument name): --resume takes them from the
 folder instead. Their defaults are the parser's (``run_flag_defaults``, set with them)."""
 
@@ -51,12 +52,17 @@ def cmd_montecarlo(args: argparse.Namespace) -> int:
         settings = {"design": x, "samples": args.samples, "sampler": args.sampler,
                     "seed": args.seed, "chunk_size": args.chunk,
                     "stop_ci_width_m": args.stop_ci_width, "tolerances": tolerances,
-                    "probability": args.probability, "payload_search": args.payload_search}
+                    "probability": args.probability, "payload_search": args.payload_search,
+                    "outputs": args.outputs}
         out, overwrite = args.out, args.overwrite
         if out is not None and (out / PARTIAL / RUN_FILE).is_file() and not overwrite:
             raise ConfigError(f"--out {out}: holds an unfinished Monte Carlo: continue it with "
                               f"--resume {out}, or give --overwrite to start afresh")
         check_out(args)
+    if args.format == "parquet" and out is None:
+        raise ConfigError("--format parquet applies to the samples --out writes: give --out DIR")
+    if args.format == "parquet":
+        require_parquet("--format parquet")
     partial = out / PARTIAL if out is not None else None
     created = out is not None and not out.exists()
     if partial is not None and resume is None:
@@ -70,7 +76,7 @@ def cmd_montecarlo(args: argparse.Namespace) -> int:
                                 scheduler=args.scheduler, progress=update, keep=partial,
                                 **settings)
         if out is not None and partial is not None:
-            _write_results(mc, cfg, out, partial, overwrite)
+            _write_results(mc, cfg, out, partial, overwrite, args.format)
     except KeyboardInterrupt:
         if partial is None or not (partial / RUN_FILE).is_file():
             raise
@@ -130,14 +136,15 @@ def _kept(partial: Path, settings: dict[str, Any]) -> str:
     return f"{found} of {chunks} finished chunk{'s' if chunks != 1 else ''}"
 
 
-def _write_results(mc: Any, cfg: Any, out: Path, partial: Path, overwrite: bool) -> None:
+def _write_results(mc: Any, cfg: Any, out: Path, partial: Path, overwrite: bool,
+                   samples_format: str) -> None:
     """The run's files into --out, all or nothing; then the kept chunks go. A write error
     names the file and keeps the chunks, from which --resume writes the results again."""
     drawn = drawn_histories(mc, cfg)
     staged = OutputFolder(out, overwrite=overwrite)
     try:
         with staged as folder:
-            write_montecarlo_outputs(mc, cfg, folder, drawn)
+            write_montecarlo_outputs(mc, cfg, folder, drawn, samples_format)
     except OSError as exc:
         name = Path(exc.filename).name if exc.filename else "a result file"
         raise ConfigError(f"--out {out}: cannot write {name} ({exc.strerror or exc}); no "

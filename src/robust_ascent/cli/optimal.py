@@ -7,12 +7,11 @@ import importlib.util
 import json
 import math
 import sys
-from pathlib import Path
 
 from pydantic import ValidationError
 
+from robust_ascent.api.runs import solve_optimal_run
 from robust_ascent.cli.common import check_out, load_cli_config, write_out
-from robust_ascent.config.io import config_to_toml
 from robust_ascent.errors import ConfigError
 
 LIMIT_FLAGS = (("max_alpha", "max_alpha_deg"), ("max_q", "max_dynamic_pressure_kpa"),
@@ -23,17 +22,6 @@ LIMIT_FLAGS = (("max_alpha", "max_alpha_deg"), ("max_q", "max_dynamic_pressure_k
 def cmd_optimal(args: argparse.Namespace) -> int:
     if importlib.util.find_spec("casadi") is None:
         raise ConfigError("ascent optimal needs CasADi: pip install 'robust-ascent[optimal]'")
-    # deferred: these load CasADi
-    from robust_ascent.optimal.output import (
-        REPLAY_FILE,
-        history,
-        replay,
-        summary,
-        write_history_csv,
-    )
-    from robust_ascent.optimal.solve import solve_optimal  # deferred: CasADi
-    from robust_ascent.report.optimal import plot_optimum  # deferred: CasADi
-
     cfg = load_cli_config(args)
     update = {field: getattr(args, flag) for flag, field in LIMIT_FLAGS
               if getattr(args, flag) is not None}
@@ -65,31 +53,20 @@ def cmd_optimal(args: argparse.Namespace) -> int:
         if not quiet:
             print(message, file=sys.stderr)
 
-    result = solve_optimal(cfg, progress=progress)
-    table = history(result)
-    data = summary(result, cfg, table)
-    replayed, data["replay"] = replay(cfg, result, table)
+    run = solve_optimal_run(cfg, progress)
+    data = run.summary
     if args.out is not None:
-        title = f"{cfg.vehicle.name}: optimal ascent, {result.final_mass_kg:,.1f} kg"
-
-        def write(folder: Path) -> None:
-            (folder / "optimal.json").write_text(json.dumps(data, indent=2) + "\n")
-            write_history_csv(table, folder / "history.csv")
-            plot_optimum(table, folder / "optimal.png", title)
-            if replayed is not None:
-                (folder / REPLAY_FILE).write_text(config_to_toml(replayed))
-
-        write_out(args, write)
+        write_out(args, run.write)
     if args.json:
         print(json.dumps(data, indent=2))
     else:
         print(_text(data, cfg))
-    if result.status == "interrupted":
-        print(f"interrupted: {result.message}", file=sys.stderr)
+    if run.status == "interrupted":
+        print(f"interrupted: {data['message']}", file=sys.stderr)
         return 130
-    if result.status == "failed":
+    if run.status == "failed":
         # the last converged mesh's answer was printed (and written): not a converged one
-        print(f"error: {result.message}", file=sys.stderr)
+        print(f"error: {data['message']}", file=sys.stderr)
         return 1
     return 0
 

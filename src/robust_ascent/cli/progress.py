@@ -13,12 +13,9 @@ printed for work stopped by Ctrl-C or an error, so that the last line says why i
 
 from __future__ import annotations
 
-import math
-import os
 import sys
-import time
 from collections.abc import Callable
-from typing import Any, TextIO
+from typing import Any
 
 from rich.console import Console
 from rich.progress import (
@@ -30,102 +27,10 @@ from rich.progress import (
     TimeRemainingColumn,
 )
 
-from robust_ascent.errors import ConfigError
-
-INTERVAL_VARIABLE = "ASCENT_PROGRESS_INTERVAL"
-DEFAULT_INTERVAL_S = 5.0
-
-
-def progress_interval() -> float:
-    """Seconds between plain progress lines: ASCENT_PROGRESS_INTERVAL, else 5."""
-    text = os.environ.get(INTERVAL_VARIABLE, "").strip()
-    if not text:
-        return DEFAULT_INTERVAL_S
-    try:
-        seconds = float(text)
-    except ValueError:
-        seconds = math.nan
-    if not (math.isfinite(seconds) and seconds >= 0):
-        raise ConfigError(f"{INTERVAL_VARIABLE}={text[:40]!r}: give the seconds between "
-                          "progress lines, a number >= 0")
-    return seconds
-
-
-def duration(seconds: float) -> str:
-    """'42 s', '8 min 15 s', '2 h 05 min' (seconds: a time span, s)."""
-    whole = round(seconds)
-    if whole < 60:
-        return f"{max(whole, 0)} s"
-    if whole < 3600:
-        return f"{whole // 60} min {whole % 60:02d} s"
-    return f"{whole // 3600} h {whole % 3600 // 60:02d} min"
-
-
-def _rate(per_s: float) -> str:
-    return f"{per_s:,.0f}" if per_s >= 100 else f"{per_s:.3g}"
-
-
-class ProgressLines:
-    """Plain progress lines of one piece of work counted in ``unit`` (e.g. 'trajectories'):
-    at most one per ``interval_s`` seconds, the first at the first update, and one at
-    ``finish()``. The rate is measured from the first update on, so that compiling the
-    kernels, before it, does not count: the first line has none."""
-
-    def __init__(self, unit: str, interval_s: float, label: str = "",
-                 stream: TextIO | None = None,
-                 clock: Callable[[], float] = time.monotonic) -> None:
-        self.unit = unit
-        self.interval_s = interval_s
-        self.prefix = f"progress: {label}: " if label else "progress: "
-        self.stream = stream
-        self.clock = clock
-        self.start = clock()
-        self.done = 0
-        self.total: int | None = None
-        self.note = ""
-        self._first: tuple[float, int] | None = None
-        self._printed: float | None = None
-
-    def update(self, done: int, total: int | None, note: str = "") -> None:
-        """``done`` of ``total`` units are done; ``note`` ends the line."""
-        now = self.clock()
-        self.done, self.total, self.note = done, total, note
-        if self._first is None:
-            self._first = (now, done)
-        elif self._printed is not None and now - self._printed < self.interval_s:
-            return
-        self._printed = now
-        self._print(self._line(now, finished=False))
-
-    def finish(self) -> None:
-        """The end line (when anything was done)."""
-        if self._first is not None:
-            self._print(self._line(self.clock(), finished=True))
-
-    def _per_s(self, now: float) -> float | None:
-        """Units per second since the first update (None before a second one)."""
-        assert self._first is not None
-        since, at = self._first
-        return (self.done - at) / (now - since) if now > since and self.done > at else None
-
-    def _line(self, now: float, finished: bool) -> str:
-        count = f"{self.done:,}"
-        if self.total:
-            count += f"/{self.total:,} {self.unit} ({self.done / self.total:.1%})"
-        else:
-            count += f" {self.unit}"
-        per_s = self._per_s(now)
-        parts = [f"{self.prefix}{count}"]
-        if per_s is not None:
-            parts.append(f"{_rate(per_s)} {self.unit}/s")
-        if finished:
-            parts.append(f"took {duration(now - self.start)}")
-        elif self.total and per_s:
-            parts.append(f"{duration((self.total - self.done) / per_s)} left")
-        return ", ".join(parts) + (f"; {self.note}" if self.note else "")
-
-    def _print(self, line: str) -> None:
-        print(line, file=self.stream or sys.stderr, flush=True)
+from robust_ascent.api.progress import (  # the lines are the API's own
+    ProgressLines,
+    progress_interval,
+)
 
 
 def rich_progress(label: str, *extra: Any, transient: bool = True) -> Any:

@@ -91,7 +91,7 @@ def cmd_simulate(args: argparse.Namespace) -> None:
     tolerances = None if args.study is None else load_study(args.study).constraints.tolerances
     check_out(args)
     result = simulate(cfg, [x], step_s=args.step, history=args.out is not None,
-                      tolerances=tolerances)
+                      tolerances=tolerances, outputs=args.outputs)
     summary = result.summary(0)
     if args.out is not None:
         _write_simulation_outputs(args, result, summary, cfg)
@@ -186,6 +186,9 @@ def _print_summary(summary: dict, cfg) -> None:
         console.print(guidance_line(summary["guidance"]))
     if "loads" in summary:
         console.print(loads_line(summary["loads"]))
+    shown = {k: v for k, v in summary.get("outputs", {}).items() if v is not None}
+    if shown:
+        console.print("outputs: " + ", ".join(f"{k} {v:.6g}" for k, v in shown.items()))
 
 
 def guidance_line(diagnostics: dict) -> str:

@@ -13,7 +13,7 @@ from pymoo.operators.mutation.bitflip import BitflipMutation
 from pymoo.operators.mutation.pm import PM
 from pymoo.operators.sampling.rnd import BinaryRandomSampling, FloatRandomSampling
 
-from robust_ascent.errors import ConfigError
+from robust_ascent.errors import ArgumentError
 from robust_ascent.optimize.problems import Decoder
 from robust_ascent.optimize.study import Study
 
@@ -31,9 +31,10 @@ def make_algorithm(name: str, study: Study, mode: str, lower: np.ndarray, upper:
     - ``nsga2``: NSGA-II with SBX crossover and polynomial mutation, for ``pareto`` mode.
     """
     if name not in ALGORITHMS:
-        raise ConfigError(f"--algorithm {name}: choose one of {', '.join(ALGORITHMS)}")
+        raise ArgumentError("algorithm", f"{name}: choose one of {', '.join(ALGORITHMS)}")
     if (mode == "pareto") != (name == "nsga2"):
-        raise ConfigError("--mode pareto goes with --algorithm nsga2, and nsga2 with pareto")
+        raise ArgumentError("mode", "pareto goes with {algorithm} nsga2, and nsga2 with pareto",
+                            ("algorithm",))
     a = study.algorithm
     if name == "ga":
         decoder = Decoder(lower, upper, a.bits_per_variable)

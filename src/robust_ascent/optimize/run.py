@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 
 from robust_ascent.config.models import Config
-from robust_ascent.errors import ConfigError
+from robust_ascent.errors import ArgumentError, ConfigError
 from robust_ascent.guidance import PAPER_PITCH_PROGRAM, GuidanceLaw, law_of
 from robust_ascent.jsonable import strict_json
 from robust_ascent.optimize.algorithms import make_algorithm
@@ -116,7 +116,7 @@ def optimize(
         if config is None or study is None:
             raise ValueError("optimize needs a config and a study unless it resumes")
         if mode not in MODES:
-            raise ConfigError(f"--mode {mode}: choose one of {', '.join(MODES)}")
+            raise ArgumentError("mode", f"{mode}: choose one of {', '.join(MODES)}")
         if mode == "deterministic" and study.constraints.min_success_probability is not None:
             raise ConfigError("study: constraints.min_success_probability needs samples: it "
                               "applies to the robust and pareto modes only")

@@ -267,6 +267,20 @@ def derivatives_out_of_plane(t_s, s, rhs, law_state, tables):
     return _rates(s, rhs, tables.env, along, normal, lateral, theta)
 
 
+@inline_kernel
+def _forces(t_s, s, rhs, law_state, tables):
+    """(pitch flown, angle of attack, thrust, drag, lift), N, at time t and state s: the
+    attitude, then eq. (3)-(10) (for a law with yaw, alpha is the total angle)."""
+    v = s[SPEED]
+    theta, alpha, _, pressure, density, sound = attitude(t_s, s, rhs, law_state, tables)
+    cd, cl = aero_coefficients_indexed(v / sound, alpha, tables.mach_grid, tables.mach_index,
+                                       tables.alpha_grid_deg, tables.alpha_index, tables.aero,
+                                       tables.mach_cubic)
+    thrust, drag, lift = forces_n(v, pressure, density, cd, cl,
+                                  tables.env[ENV_REFERENCE_AREA_M2], rhs)
+    return theta, alpha, thrust, drag, lift
+
+
 @kernel
 def derivatives(t_s, s, rhs, law_state, tables):
     """Time derivatives of the state s = (lambda, tau, h, V, gamma, psi, m) by eq. (1) at time
@@ -275,13 +289,8 @@ def derivatives(t_s, s, rhs, law_state, tables):
     (physics.guidance.law_state), ``tables`` the batch's physics.state.Tables."""
     if _yawing(rhs, law_state):
         return derivatives_out_of_plane(t_s, s, rhs, law_state, tables)
-    v = s[SPEED]
+    theta, alpha, thrust, drag, lift = _forces(t_s, s, rhs, law_state, tables)
     env = tables.env
-    theta, alpha, _, pressure, density, sound = attitude(t_s, s, rhs, law_state, tables)
-    cd, cl = aero_coefficients_indexed(v / sound, alpha, tables.mach_grid, tables.mach_index,
-                                       tables.alpha_grid_deg, tables.alpha_index, tables.aero,
-                                       tables.mach_cubic)
-    thrust, drag, lift = forces_n(v, pressure, density, cd, cl, env[ENV_REFERENCE_AREA_M2], rhs)
     # in the plane of V: the normal force times cos(mu) = 1, no lateral one (sin(mu) = 0)
     return _rates(s, rhs, env, thrust * math.cos(alpha) - drag,
                   thrust * math.sin(alpha) + lift, 0.0, theta)
@@ -293,16 +302,20 @@ def sensed_acceleration_mps2(t_s, s, rhs, law_state, tables):
     if _yawing(rhs, law_state):
         along, normal, lateral, _ = forces_out_of_plane(s, rhs, law_state, tables, t_s)
         return math.sqrt(along * along + normal * normal + lateral * lateral) / s[MASS]
-    v = s[SPEED]
-    env = tables.env
-    _, alpha, _, pressure, density, sound = attitude(t_s, s, rhs, law_state, tables)
-    cd, cl = aero_coefficients_indexed(v / sound, alpha, tables.mach_grid, tables.mach_index,
-                                       tables.alpha_grid_deg, tables.alpha_index, tables.aero,
-                                       tables.mach_cubic)
-    thrust, drag, lift = forces_n(v, pressure, density, cd, cl, env[ENV_REFERENCE_AREA_M2], rhs)
+    _, alpha, thrust, drag, lift = _forces(t_s, s, rhs, law_state, tables)
     along = thrust * math.cos(alpha) - drag
     normal = thrust * math.sin(alpha) + lift
     return math.sqrt(along * along + normal * normal) / s[MASS]
+
+
+@kernel
+def axial_acceleration_mps2(t_s, s, rhs, law_state, tables):
+    """(T - D cos(alpha) + L sin(alpha)) / m, m/s^2: the non-gravitational acceleration along
+    the thrust axis (the longitudinal load factor times g0), alpha the total angle of attack
+    flown. Drag lies along -V and lift normal to V in the plane of V and the axis, so their
+    parts along the axis are -D cos(alpha) and L sin(alpha), in the plane or out of it."""
+    _, alpha, thrust, drag, lift = _forces(t_s, s, rhs, law_state, tables)
+    return (thrust - drag * math.cos(alpha) + lift * math.sin(alpha)) / s[MASS]
 
 
 @inline_kernel

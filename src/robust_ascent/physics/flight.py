@@ -41,7 +41,13 @@ from numba import literally, prange
 from robust_ascent.physics import peg
 from robust_ascent.physics.dopri5 import EVALUATIONS_PER_STEP as DOPRI5_EVALUATIONS
 from robust_ascent.physics.dopri5 import dense_state, dopri5_step
-from robust_ascent.physics.eom import Rhs, derivatives, sampled_attitude, sensed_acceleration_mps2
+from robust_ascent.physics.eom import (
+    Rhs,
+    axial_acceleration_mps2,
+    derivatives,
+    sampled_attitude,
+    sensed_acceleration_mps2,
+)
 from robust_ascent.physics.events import Crossing, Event, Step, condition, locate
 from robust_ascent.physics.guidance import (
     PARAMETER_SIZE,
@@ -132,6 +138,16 @@ LOAD_MAX_Q_ALPHA = 3  # q |alpha|, Pa rad
 LOAD_MAX_RATE = 4  # |d(pitch)/dt| over a step, rad/s (a step of the command itself aside)
 LOADS_SIZE = 5
 
+# Columns of Outputs.derived: measured only with Numerics.track_derived (NaN otherwise)
+DERIVED_MAX_AXIAL = 0  # the largest acceleration along the thrust axis, m/s^2
+DERIVED_MAX_AXIAL_TIME = 1  # its time, s
+DERIVED_HOLD_RELEASE_TIME = 2  # when the heading hold was released, s (NaN: never)
+DERIVED_HOLD_RELEASE_MASS = 3  # the mass then, kg
+DERIVED_SIZE = 4
+SEGMENT_STATE_WIDTH = 1 + STATE_SIZE
+"""Outputs.segment_states[i, k]: the time and state at the end of segment k, before the
+mass it drops (NaN where the flight ended before it)."""
+
 # Columns of Trajectories.cutoff
 CUTOFF_KIND = 0  # an Event
 CUTOFF_VALUE = 1
@@ -154,28 +170,34 @@ NominalBurns = namedtuple("NominalBurns", ["end", "exhaust_speed", "tau_start"])
 T_vac / mdot (0 without thrust) and m / mdot at the segment's start, s."""
 
 Numerics = namedtuple("Numerics", ["method", "step_s", "tolerance", "max_step_s",
-                                   "cycle_rk4_max_s", "hold_gamma_rad", "track_loads"])
+                                   "cycle_rk4_max_s", "hold_gamma_rad", "track_loads",
+                                   "track_derived"])
 """How eq. (1) is stepped: ``method`` (RK4 or DOPRI5); ``step_s`` the RK4 step, s (for DOPRI5
 the history's row spacing); ``tolerance`` the adaptive method's relative error per step and
 ``max_step_s`` its longest step, s; ``cycle_rk4_max_s`` the longest step between guidance
 cycles that DOPRI5 flies as one RK4 step (0: never); ``hold_gamma_rad`` the heading hold's
 angle (physics.eom); ``track_loads`` whether ``Outputs.loads`` is measured (an attitude
-evaluation a step, some 7 % of an open-loop flight's time; zeros when not)."""
+evaluation a step, some 7 % of an open-loop flight's time; zeros when not);
+``track_derived`` whether ``Outputs.derived`` and ``Outputs.segment_states`` are measured
+(an aerodynamic evaluation a step for the axial acceleration)."""
 
 Outputs = namedtuple("Outputs",
                      ["final", "final_time", "status", "gstate", "history", "history_count",
-                      "evaluations", "steps", "loads"])
+                      "evaluations", "steps", "loads", "derived", "segment_states"])
 """``final`` (N, 7), ``final_time`` (N,), ``status`` (N,) Status, ``gstate`` (N, GS_SIZE)
 the guidance state at the end, ``loads`` (N, LOADS_SIZE) the largest loads and attitude
 rate, ``history`` (N, rows, HISTORY_WIDTH) of HISTORY_COLUMNS with
 ``history_count`` (N,) rows each (counted whether recorded or not); ``evaluations`` (N,)
 right-hand-side evaluations (physics.eom.derivatives) and ``steps`` (N,) steps taken,
-rejected ones included."""
+rejected ones included; ``derived`` (N, DERIVED_SIZE) and ``segment_states`` (N, K,
+SEGMENT_STATE_WIDTH), NaN unless Numerics.track_derived ((1, DERIVED_SIZE) and (1, 0,
+SEGMENT_STATE_WIDTH) stubs when ``segments`` is 0)."""
 
 
-def empty_outputs(n: int, history_rows: int) -> Outputs:
+def empty_outputs(n: int, history_rows: int, segments: int = 0) -> Outputs:
     """Output arrays for n trajectories (a (1, 0, HISTORY_WIDTH) history stub when
-    history_rows is 0: the rows are counted, not recorded)."""
+    history_rows is 0: the rows are counted, not recorded); ``segments`` > 0 gives room for
+    the derived outputs of K = ``segments`` segments (Numerics.track_derived)."""
     return Outputs(
         final=np.empty((n, STATE_SIZE)),
         final_time=np.empty(n),
@@ -187,6 +209,9 @@ def empty_outputs(n: int, history_rows: int) -> Outputs:
         evaluations=np.zeros(n, dtype=np.int64),
         steps=np.zeros(n, dtype=np.int64),
         loads=np.zeros((n, LOADS_SIZE)),
+        derived=np.full((n if segments else 1, DERIVED_SIZE), np.nan),
+        segment_states=np.full((n, segments, SEGMENT_STATE_WIDTH) if segments
+                               else (1, 0, SEGMENT_STATE_WIDTH), np.nan),
     )
 
 
@@ -339,6 +364,9 @@ def fly_one(i, traj, segs, burns, tables, numerics, out, adaptive):
     env = tables.env
     rhs = segment_rhs(i, 0, traj, segs, holding, env)
     loads_on = numerics.track_loads
+    derived_on = numerics.track_derived
+    max_axial = -math.inf
+    max_axial_time = math.nan
     sample = sampled_attitude(t, s, rhs, steering, tables)
     n_rec = _put_row(record, history, i, n_rec, t, s, sample)
     # the largest loads so far (LOAD_*) and the last samples (``_tracked``)
@@ -350,6 +378,10 @@ def fly_one(i, traj, segs, burns, tables, numerics, out, adaptive):
         vert = rhs.vertical
         fresh = False  # k1 is f(t, s) of this segment's right-hand side
         restart = True
+        if derived_on:  # the segment's first thrust (after a drop, a lighter vehicle)
+            axial = axial_acceleration_mps2(t, s, rhs, steering, tables)
+            if axial > max_axial:
+                max_axial, max_axial_time = axial, t
         while before(t, tb):
             te = tb
             steered = False
@@ -438,6 +470,9 @@ def fly_one(i, traj, segs, burns, tables, numerics, out, adaptive):
                     holding = False
                     rhs = released(rhs)
                     fresh = False
+                    if derived_on:
+                        out.derived[i, DERIVED_HOLD_RELEASE_TIME] = t + dt
+                        out.derived[i, DERIVED_HOLD_RELEASE_MASS] = new[MASS]
                 else:
                     cut = True
             t_end = t + dt if before(t + dt, te) or cut else te
@@ -467,10 +502,19 @@ def fly_one(i, traj, segs, burns, tables, numerics, out, adaptive):
             t = t_end
             if loads_on:
                 track = _tracked(track, t, theta_end, alpha_end, q_end)
+            if derived_on:
+                axial = axial_acceleration_mps2(t, s, rhs, steering, tables)
+                if axial > max_axial:
+                    max_axial, max_axial_time = axial, t
             n_rec = _put_row(record, history, i, n_rec, t, s, end)
             code = check_state(s, vert)
             if code != Status.OK or cut:
                 break
+        if derived_on and code == Status.OK and not cut:
+            ends = out.segment_states[i, k]
+            ends[0] = t
+            for j in range(STATE_SIZE):
+                ends[1 + j] = s[j]
         if code != Status.OK or cut:
             break
         drop = segs.mass_drop[i, k]
@@ -488,6 +532,9 @@ def fly_one(i, traj, segs, burns, tables, numerics, out, adaptive):
     loads[LOAD_MAX_ALPHA] = track[2]
     loads[LOAD_MAX_Q_ALPHA] = track[3]
     loads[LOAD_MAX_RATE] = track[4]
+    if derived_on:
+        out.derived[i, DERIVED_MAX_AXIAL] = max_axial
+        out.derived[i, DERIVED_MAX_AXIAL_TIME] = max_axial_time
     for j in range(STATE_SIZE):
         out.final[i, j] = s[j]
     out.final_time[i] = t
@@ -506,6 +553,11 @@ def fly_batch(traj: Trajectories, segs: Segments, burns: NominalBurns, tables: T
     if traj.params.shape[1] != PARAMETER_SIZE:
         raise ValueError(f"Trajectories.params has {traj.params.shape[1]} columns; the kernel "
                          f"reads {PARAMETER_SIZE} (physics.guidance.PARAMETER_SIZE)")
+    n, segments = segs.end.shape
+    if numerics.track_derived and (out.derived.shape[0] < n
+                                   or out.segment_states.shape[:2] != (n, segments)):
+        raise ValueError("Numerics.track_derived needs Outputs with room for them: "
+                         "empty_outputs(n, rows, segments=K)")  # the kernel would write past
     batch = _fly_batch_adaptive if numerics.method == DOPRI5 else _fly_batch_fixed
     batch(traj, segs, burns, tables, numerics, out)
 

@@ -10,6 +10,7 @@ summary.json keeps its keys (its ``speed_mps`` is in the frame ``velocity_frame`
 from __future__ import annotations
 
 import csv
+import importlib.util
 import json
 from pathlib import Path
 from typing import Any
@@ -17,9 +18,15 @@ from typing import Any
 import numpy as np
 
 from robust_ascent.config.models import Config, Tolerances
+from robust_ascent.errors import ConfigError
 from robust_ascent.report.dispersion import write_dispersion_figures
 from robust_ascent.report.output import naming, save_npz
-from robust_ascent.studies.montecarlo import DrawnHistories, MonteCarloResult, quantities
+from robust_ascent.studies.montecarlo import (
+    DrawnHistories,
+    MonteCarloResult,
+    factor_names,
+    quantities,
+)
 
 STAT_KEYS = ("mean", "std", "mean_abs_dev_from_target", "p05", "p50", "p95", "min", "max")
 SAMPLE_NAMES = {"speed_mps": "relative_speed_mps",
@@ -33,11 +40,54 @@ def summary_csv_name(name: str, frame: str) -> str:
     return f"{frame}_{name}" if name in ("speed_mps", "flight_path_angle_deg") else name
 
 
+RUN_WIDE = ("factors", "factor_labels", "design", "design_names", "law", "seed", "sampler",
+            "velocity_frame")
+"""samples.npz's entries that are the run's, not a sample's (with the ``tolerance_*``); the
+factors go into the frame a column each."""
+SAMPLE_FORMATS = ("npz", "parquet")
+"""How the per-sample arrays are written: samples.npz (numpy), or samples.parquet (the
+table of ``samples_frame``; needs pyarrow, the ``parquet`` extra)."""
+
+
+def require_parquet(what: str) -> None:
+    """ConfigError, before any work, where pyarrow (the ``parquet`` extra) is missing."""
+    if importlib.util.find_spec("pyarrow") is None:
+        raise ConfigError(f"{what} needs pyarrow: pip install 'robust-ascent[parquet]'")
+
+
 def write_montecarlo_outputs(mc: MonteCarloResult, config: Config, folder: Path,
-                             drawn: DrawnHistories) -> None:
+                             drawn: DrawnHistories, samples_format: str = "npz") -> None:
     """Write every artifact of a run into ``folder`` (a scratch folder; see output_folder);
     ``drawn`` are the histories its dispersion figures draw
-    (studies.montecarlo.drawn_histories)."""
+    (studies.montecarlo.drawn_histories); ``samples_format`` one of SAMPLE_FORMATS."""
+    arrays = sample_arrays(mc, config)
+    if samples_format == "parquet":
+        with naming(folder / "samples.parquet"):
+            samples_frame(mc, config, arrays).to_parquet(folder / "samples.parquet")
+    else:
+        save_npz(folder / "samples.npz", arrays)  # the same run gives the same bytes
+    _write_summaries(mc, config, folder)
+    write_dispersion_figures(mc, config, folder, drawn)
+
+
+def samples_frame(mc: MonteCarloResult, config: Config,
+                  arrays: dict[str, Any] | None = None) -> Any:
+    """A pandas DataFrame, one row per sample: every per-sample array of samples.npz (its
+    factors as ``factor_<name>`` columns: ``factor_names``), its run-wide entries (seed,
+    law, tolerances) left out."""
+    import pandas as pd  # deferred: pandas is slow to import, and only frames need it
+
+    arrays = sample_arrays(mc, config) if arrays is None else arrays
+    columns: dict[str, Any] = {f"factor_{name}": mc.factors[:, j]
+                               for j, name in enumerate(factor_names(config))}
+    columns.update({name: value for name, value in arrays.items()
+                    if name not in RUN_WIDE and not name.startswith("tolerance_")})
+    return pd.DataFrame(columns)
+
+
+def sample_arrays(mc: MonteCarloResult, config: Config) -> dict[str, Any]:
+    """samples.npz's arrays: the run's settings, each sample's factors, terminal state,
+    status and verdict, guidance and load diagnostics, and the derived outputs asked for."""
     result = mc.result
     arrays: dict[str, Any] = {
         "factors": mc.factors,
@@ -66,7 +116,14 @@ def write_montecarlo_outputs(mc: MonteCarloResult, config: Config, folder: Path,
     if result.loads is not None:  # per sample: its largest loads and attitude rates
         arrays.update({f"loads_{name}": getattr(result.loads, name)
                        for name in result.loads.NAMES})
-    save_npz(folder / "samples.npz", arrays)  # the same run gives the same bytes
+    if result.derived:  # the derived outputs asked for (robust_ascent.derived), by name
+        arrays.update(result.derived)
+    return arrays
+
+
+def _write_summaries(mc: MonteCarloResult, config: Config, folder: Path) -> None:
+    """summary.json, summary.csv and reliability.csv."""
+    result = mc.result
     with naming(folder / "summary.json"):
         (folder / "summary.json").write_text(json.dumps(mc.summary, indent=2) + "\n")
     with naming(folder / "summary.csv"), (folder / "summary.csv").open("w",
@@ -95,7 +152,6 @@ def write_montecarlo_outputs(mc: MonteCarloResult, config: Config, folder: Path,
         writer.writerow(["samples_with_no_failure_for_probability", needed])
         if "payload_capability_kg" in mc.summary:
             writer.writerow(["payload_capability_kg", mc.summary["payload_capability_kg"]])
-    write_dispersion_figures(mc, config, folder, drawn)
 
 
 def reached_arrays(mc: MonteCarloResult, config: Config,

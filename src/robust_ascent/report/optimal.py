@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -10,7 +11,16 @@ from robust_ascent.report.pyplot import pyplot
 
 
 def plot_optimum(table: dict[str, np.ndarray], path: Path, title: str) -> None:
-    """Altitude, speed, pitch and yaw, angle of attack and q against time."""
+    """optimal.png: ``optimum_figure``."""
+    plt = pyplot()
+    fig = optimum_figure(table, title)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def optimum_figure(table: dict[str, np.ndarray], title: str) -> Any:
+    """Altitude, speed, pitch and yaw, angle of attack and q against time (a matplotlib
+    Figure, not saved)."""
     plt = pyplot()
     fig, axes = plt.subplots(2, 2, figsize=(10, 7), sharex=True)
     t = table["time_s"]
@@ -36,5 +46,4 @@ def plot_optimum(table: dict[str, np.ndarray], path: Path, title: str) -> None:
         ax.set_xlabel("time (s)")
     fig.suptitle(title)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    return fig

@@ -57,8 +57,22 @@ def write_optimization_outputs(result: OptimizationResult, folder: Path) -> list
 
 
 def _plot_convergence(result: OptimizationResult, path: Path) -> None:
-    """Best objective and smallest constraint violation per generation; each panel says
-    what it shows in its own title, and the log axis reads in plain numbers."""
+    _atomic_figure(convergence_figure(result), path)
+
+
+def _atomic_figure(fig: Any, path: Path) -> None:
+    """Write a figure to ``path`` whole or not at all, and close it."""
+    plt = pyplot()
+    with naming(path):
+        fig.savefig(path.with_name(path.name + ".partial.png"), dpi=120)
+    plt.close(fig)
+    os.replace(path.with_name(path.name + ".partial.png"), path)
+
+
+def convergence_figure(result: OptimizationResult) -> Any:
+    """Best objective and smallest constraint violation per generation (a matplotlib Figure,
+    not saved); each panel says what it shows in its own title, and the log axis reads in
+    plain numbers."""
     plt = pyplot()
     from matplotlib.ticker import FuncFormatter, NullFormatter  # deferred: as pyplot is
 
@@ -87,19 +101,23 @@ def _plot_convergence(result: OptimizationResult, path: Path) -> None:
     for axis in (ax, bottom):
         axis.grid(alpha=0.3)
     fig.align_ylabels()
-    with naming(path):
-        fig.savefig(path.with_name(path.name + ".partial.png"), dpi=120)
-    plt.close(fig)
-    os.replace(path.with_name(path.name + ".partial.png"), path)
+    return fig
 
 
 def _plot_front(result: OptimizationResult, path: Path) -> None:
+    _atomic_figure(front_figure(result), path)
+
+
+def front_figure(result: OptimizationResult) -> Any:
+    """A Pareto run's front (a matplotlib Figure, not saved): final mass against sigma(h_f),
+    or for a law with a cut-off mean final mass against P(success); the eq. (15) pick
+    starred."""
     plt = pyplot()
 
-    assert result.front is not None and result.weighted_sum_best is not None
+    if result.front is None or result.weighted_sum_best is None:
+        raise ValueError("the front figure is of a pareto run: this run has no front")
     if result.extra.get("reliability"):
-        _plot_reliability_front(result, path)
-        return
+        return _reliability_front(result)
     fig, ax = plt.subplots(figsize=(7, 4.5))
     shown = [p for p in result.front if p["altitude_std_m"] is not None]
     mass = [p["final_mass_kg"] / 1e3 for p in shown]
@@ -117,10 +135,10 @@ def _plot_front(result: OptimizationResult, path: Path) -> None:
     ax.set_title("Pareto front: final mass against the spread of the final altitude"
                  + ("\n(ranked on penalised objectives)" if result.extra.get("penalty") else ""),
                  fontsize=10)
-    _finish_front(fig, ax, path)
+    return _finish_front(fig, ax)
 
 
-def _plot_reliability_front(result: OptimizationResult, path: Path) -> None:
+def _reliability_front(result: OptimizationResult) -> Any:
     """The front of a law with a cut-off: mean final mass against P(success)."""
     plt = pyplot()
 
@@ -133,7 +151,7 @@ def _plot_reliability_front(result: OptimizationResult, path: Path) -> None:
     ax.set_ylabel("mean final mass [t]")
     ax.set_title("Pareto front: mean final mass against the probability of reaching orbit",
                  fontsize=10)
-    _finish_front(fig, ax, path)
+    return _finish_front(fig, ax)
 
 
 def _scatter_by_feasibility(ax: Any, x: list[float], y: list[float], feasible: list[bool],
@@ -146,14 +164,9 @@ def _scatter_by_feasibility(ax: Any, x: list[float], y: list[float], feasible: l
             ax.scatter(xs, ys, c=colour, s=18, label=f"non-dominated set: {kind} ({len(xs)})")
 
 
-def _finish_front(fig: Any, ax: Any, path: Path) -> None:
-    """Grid, legend, and an atomic write of a front figure."""
-    plt = pyplot()
-
+def _finish_front(fig: Any, ax: Any) -> Any:
+    """Grid and legend of a front figure."""
     ax.grid(alpha=0.3)
     ax.legend()
     fig.tight_layout()
-    with naming(path):
-        fig.savefig(path.with_name(path.name + ".partial.png"), dpi=120)
-    plt.close(fig)
-    os.replace(path.with_name(path.name + ".partial.png"), path)
+    return fig

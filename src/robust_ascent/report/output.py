@@ -220,9 +220,11 @@ class OutputFolder:
     their way. On an exception nothing moves, the scratch folder goes, and so do ``dest``
     and its parents where this run created them (only while empty)."""
 
-    def __init__(self, destination: str | Path, *, overwrite: bool = False) -> None:
+    def __init__(self, destination: str | Path, *, overwrite: bool = False,
+                 allow: Iterable[str] = ()) -> None:
         self.destination = Path(destination)
         self.overwrite = overwrite
+        self.allow = frozenset(allow)  # files a run may find there (check_output_folder)
         self.written: list[str] = []
         self.kept: list[str] = []
         self._created: list[Path] = []
@@ -259,7 +261,7 @@ class OutputFolder:
         assert self._scratch is not None
         names = sorted(item.name for item in self._scratch.iterdir())
         ours = set(previous_outputs(self.destination))
-        held = _held(self.destination)
+        held = [name for name in _held(self.destination) if name not in self.allow]
         if held and not self.overwrite:
             # another run wrote here while this one worked: keep this run's files apart
             unsaved = self.destination / f"unsaved-run-{os.getpid()}"

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -23,6 +24,16 @@ def write_sensitivity_outputs(result: SensitivityResult, folder: Path) -> None:
 
 
 def plot_indices(result: SensitivityResult, path: Path) -> None:
+    """sensitivity.png: ``indices_figure``."""
+    plt = pyplot()
+    fig = indices_figure(result)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def indices_figure(result: SensitivityResult) -> Any:
+    """S1 and ST with their 95 % intervals, a panel per output (a matplotlib Figure, not
+    saved)."""
     plt = pyplot()
 
     outputs = list(result.outputs)
@@ -49,5 +60,4 @@ def plot_indices(result: SensitivityResult, path: Path) -> None:
     fig.suptitle(f"Sobol indices, {result.law}: {design}; N = {result.base_samples} "
                  f"({result.trajectories:,} flights, seed {result.seed})", fontsize=9)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    return fig

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import csv
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -88,8 +88,18 @@ def write_history_csv(history: TrajectoryHistory, path: Path,
 
 def plot_history(history: TrajectoryHistory, path: Path, title: str,
                  config: Config | None = None) -> None:
-    """h, V, gamma, m and theta against time. With ``config`` speed and flight-path angle
-    are in the target's frame, with the target drawn; without it Earth-relative."""
+    """history.png: ``history_figure``."""
+    plt = pyplot()
+    fig = history_figure(history, title, config)
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def history_figure(history: TrajectoryHistory, title: str, config: Config | None = None
+                   ) -> Any:
+    """h, V, gamma, m and theta against time (a matplotlib Figure, not saved). With
+    ``config`` speed and flight-path angle are in the target's frame, with the target drawn;
+    without it Earth-relative."""
     plt = pyplot()
 
     table = history.as_table()
@@ -129,5 +139,4 @@ def plot_history(history: TrajectoryHistory, path: Path, title: str,
     axes[-1].set_xlabel("time since lift-off [s]")
     fig.suptitle(title)
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    return fig

@@ -28,14 +28,17 @@ from robust_ascent.simulate import GuidanceDiagnostics
 
 RUN_FILE = "run.json"
 """The manifest of a folder of kept chunks: the run's identity and settings."""
-CHUNK_FORMAT = 4  # 2: with the guidance diagnostics; 3: and the loads; 4: held cycles
-CHUNK_ARRAYS = ("final", "final_time", "status", "propellant_left_kg", "guidance", "loads")
+CHUNK_FORMAT = 5  # 2: guidance diagnostics; 3: and the loads; 4: held cycles; 5: outputs
+CHUNK_ARRAYS = ("final", "final_time", "status", "propellant_left_kg", "guidance", "loads",
+                "derived")
 """The arrays of a kept chunk, in the order fly_samples returns them."""
 
-Chunk = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]
+Chunk = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray,
+              np.ndarray]
 """Final states (n, 7), final times, status codes (the kernel's), propellant left, the guidance
-diagnostics (n, 5: simulate.GuidanceDiagnostics.columns, zeros for an open-loop law) and the
-loads (n, 6: simulate.LoadDiagnostics.columns) of n samples."""
+diagnostics (n, 5: simulate.GuidanceDiagnostics.columns, zeros for an open-loop law), the
+loads (n, 6: simulate.LoadDiagnostics.columns) and the derived outputs asked for (n, m:
+robust_ascent.derived.columns; m = 0 for none) of n samples."""
 
 
 class ChunkWriteError(RobustAscentError):
@@ -63,7 +66,7 @@ def _tool_version() -> str:
 def run_identity(config: Config, design: Sequence[float], aero_table: AeroTable, *,
                  samples: int, sampler: str, seed: int, chunk_size: int,
                  stop_ci_width_m: float | None, tolerances: Tolerances, probability: float,
-                 payload_search: bool) -> dict[str, Any]:
+                 payload_search: bool, outputs: Sequence[str] = ()) -> dict[str, Any]:
     """Everything that determines a run's numbers, as JSON data: two runs with the same
     identity fly the same chunks and summarise them the same way."""
     table = b"".join(np.ascontiguousarray(a, dtype=np.float64).tobytes()
@@ -78,6 +81,7 @@ def run_identity(config: Config, design: Sequence[float], aero_table: AeroTable,
         "samples": samples, "sampler": sampler, "seed": seed, "chunk_size": chunk_size,
         "stop_ci_width_m": stop_ci_width_m, "tolerances": tolerances.model_dump(),
         "probability": probability, "payload_search": payload_search,
+        "outputs": list(outputs),
     }
 
 
@@ -108,6 +112,7 @@ def stored_run(folder: str | Path) -> StoredRun:
             "tolerances": Tolerances(**identity["tolerances"]),
             "probability": float(identity["probability"]),
             "payload_search": bool(identity["payload_search"]),
+            "outputs": tuple(str(name) for name in identity.get("outputs", ())),
         }
     except FileNotFoundError:
         raise ConfigError(f"{folder}: no {RUN_FILE} there: not a folder of kept Monte Carlo "
@@ -189,15 +194,16 @@ class ChunkStore:
                 chunk = tuple(np.array(data[name]) for name in CHUNK_ARRAYS)
         except (OSError, ValueError, KeyError, EOFError):
             return None  # missing or unreadable: fly it again
-        final, final_time, status, left, guidance, loads = chunk
+        final, final_time, status, left, guidance, loads, derived = chunk
         n = b - a
         if (final.shape != (n, 7) or any(x.shape != (n,) for x in (final_time, status, left))
                 or guidance.shape != (n, len(GuidanceDiagnostics.NAMES))
                 or loads.shape != (n, 6) or final.dtype.kind != "f"
                 or status.dtype.kind not in "iu" or guidance.dtype.kind not in "iu"
-                or loads.dtype.kind != "f"):
+                or loads.dtype.kind != "f" or derived.ndim != 2 or len(derived) != n
+                or derived.dtype.kind != "f"):
             return None
-        return final, final_time, status, left, guidance, loads
+        return final, final_time, status, left, guidance, loads, derived
 
     def save(self, a: int, chunk: Chunk) -> None:
         """Store the chunk that starts at sample ``a`` (whole, or not at all)."""

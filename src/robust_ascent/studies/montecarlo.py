@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import re
 import time
 from collections import deque
 from collections.abc import Callable, Iterator, Sequence
@@ -23,14 +24,15 @@ from typing import Any
 import numpy as np
 from scipy import stats
 
+from robust_ascent import derived
 from robust_ascent.config.models import Config, Tolerances
 from robust_ascent.data.aero_tables import AeroTable, load_aero_table
-from robust_ascent.errors import ConfigError
+from robust_ascent.errors import ArgumentError
 from robust_ascent.executors import make_executor
 from robust_ascent.guidance import GuidanceLaw, law_of
 from robust_ascent.jsonable import strict_json
 from robust_ascent.physics.state import ALTITUDE, MASS
-from robust_ascent.plan import compile_plan, run_kernel
+from robust_ascent.plan import compile_plan, run_kernel, with_derived
 from robust_ascent.simulate import (
     COMPLETED,
     COMPLETED_NAMES,
@@ -116,11 +118,22 @@ def drawn_histories(mc: MonteCarloResult, config: Config,
     return DrawnHistories(nominal=nominal.histories[0], samples=again.histories)
 
 
+def factor_names(config: Config) -> list[str]:
+    """Each factor's name as a column's: the uncertain parameter's name, with its target and
+    element where it is not shared ('thrust_thrust_0' for thrust[0])."""
+    names = []
+    for d in dimensions(config):
+        text = d.parameter.name if d.parameter.shared else d.label
+        names.append(re.sub(r"[^0-9a-zA-Z]+", "_", text).strip("_").lower())
+    return names
+
+
 def fly_samples(config: Config, design: tuple[float, ...], factors: np.ndarray,
-                aero_table: AeroTable, *, threads: int | None = None,
-                ) -> Chunk:
+                aero_table: AeroTable, outputs: tuple[str, ...] = (), *,
+                threads: int | None = None) -> Chunk:
     """Fly one chunk of samples: (final states (n, 7), final times, status codes, propellant
-    left aboard, guidance diagnostics (n, 5), loads (n, 6): see studies.chunks.Chunk).
+    left aboard, guidance diagnostics (n, 5), loads (n, 6), the derived ``outputs`` (n, m):
+    see studies.chunks.Chunk).
 
     A top-level function so that worker processes and Dask workers can run it. It receives the
     chunk's factors and the aerodynamic table itself, so a remote worker needs no files.
@@ -129,11 +142,14 @@ def fly_samples(config: Config, design: tuple[float, ...], factors: np.ndarray,
     designs = np.repeat(law_of(config).as_designs(design), len(factors), axis=0)
     plan = compile_plan(config, designs, elements=inputs.elements, aero_scale=inputs.aero_scale,
                         aero_table=aero_table)
+    if derived.needs_kernel(outputs):
+        plan = with_derived(plan)
     out = run_kernel(plan, threads=threads)
     return (out.final, out.final_time, out.status,
             plan.propellant_left_kg(out.final_time, out.final[:, MASS]),
             GuidanceDiagnostics.from_state(out.gstate).columns(),
-            LoadDiagnostics.from_outputs(out.loads, out.gstate, plan.law.closed_loop).columns())
+            LoadDiagnostics.from_outputs(out.loads, out.gstate, plan.law.closed_loop).columns(),
+            derived.columns(outputs, config, plan, out))
 
 
 
@@ -158,16 +174,18 @@ class FlownChunks:
         return self._joined(2, n)
 
     def result(self, config: Config, law: GuidanceLaw, design: Sequence[float],
-               n: int | None = None) -> tuple[SimulationResult, np.ndarray]:
+               n: int | None = None, outputs: tuple[str, ...] = (),
+               ) -> tuple[SimulationResult, np.ndarray]:
         """The terminal result of the first n samples (all by default), with a guided law's
-        cycle diagnostics, and their propellant left aboard."""
-        final, final_time, status, left, guidance, loads = (self._joined(k, n)
-                                                            for k in range(6))
+        cycle diagnostics and the derived ``outputs``, and their propellant left aboard."""
+        final, final_time, status, left, guidance, loads, values = (self._joined(k, n)
+                                                                    for k in range(7))
         designs = np.repeat(law.as_designs(design), len(status), axis=0)
         diagnostics = GuidanceDiagnostics.from_columns(guidance) if law.closed_loop else None
+        table = derived.as_table(outputs, config, values) if outputs else None
         return terminal_result(designs, final, final_time, status, config, law=law,
-                               guidance=diagnostics,
-                               loads=LoadDiagnostics.from_columns(loads)), left
+                               guidance=diagnostics, loads=LoadDiagnostics.from_columns(loads),
+                               derived=table), left
 
 
 def stop_checkpoints(samples: int) -> list[int]:
@@ -198,6 +216,7 @@ def run_montecarlo(
     probability: float = DEFAULT_PROBABILITY,
     payload_search: bool = False,
     keep: str | Path | None = None,
+    outputs: Sequence[str] | str | None = None,
 ) -> MonteCarloResult:
     """Fly ``design`` (default: the law's basic design) under ``samples`` dispersions.
 
@@ -205,7 +224,8 @@ def run_montecarlo(
     when it flies to its end within ``tolerances`` (default: the mission's) of
     every target; the summary gives the fraction with its Wilson 95 % interval, and the
     reserve at ``probability``. ``payload_search`` adds the payload capability at that
-    probability, found on the same samples (robust_ascent.studies.reliability).
+    probability, found on the same samples (robust_ascent.studies.reliability). ``outputs``
+    names derived per-sample outputs (robust_ascent.derived) for ``result.derived``.
 
     Samples run in chunks of ``chunk_size`` on the chosen executor. With ``stop_ci_width_m``
     the run ends at the first of ``stop_checkpoints`` where the 95 % interval of sigma(h_f)
@@ -222,8 +242,9 @@ def run_montecarlo(
     design = tuple(float(v) for v in (law.basic_design(config) if design is None
                                       else law.as_designs(design)[0]))
     _check_settings(samples, sampler, seed, chunk_size, stop_ci_width_m)
+    names = derived.check_outputs(outputs)
     if not 0.0 < probability < 1.0:
-        raise ConfigError(f"--probability {probability}: must lie strictly between 0 and 1")
+        raise ArgumentError("probability", f"{probability}: must lie strictly between 0 and 1")
     tolerances = tolerances or config.mission.tolerances
     nominal = simulate(config, [design])  # validates the design before any work
     aero_table = load_aero_table(config.vehicle.aerodynamics.table)
@@ -234,7 +255,7 @@ def run_montecarlo(
         store = ChunkStore(keep, run_identity(
             config, design, aero_table, samples=samples, sampler=sampler, seed=seed,
             chunk_size=chunk_size, stop_ci_width_m=stop_ci_width_m, tolerances=tolerances,
-            probability=probability, payload_search=payload_search), config)
+            probability=probability, payload_search=payload_search, outputs=names), config)
     stored = store.open(spans) if store is not None else {}
 
     missing = [(a, b) for a, b in spans if a not in stored]  # not kept by an earlier run
@@ -242,7 +263,7 @@ def run_montecarlo(
     def chunks() -> Iterator[tuple[Any, ...]]:
         for a, b in missing:
             factors = lhs[a:b] if lhs is not None else sample_factors(config, sampler, seed, a, b)
-            yield (config, design, factors, aero_table)
+            yield (config, design, factors, aero_table, names)
 
     checkpoints = deque(stop_checkpoints(samples) if stop_ci_width_m is not None else [])
     begin = time.perf_counter()
@@ -277,7 +298,7 @@ def run_montecarlo(
         name, used_workers = pool.name, pool.workers
     wall = time.perf_counter() - begin
     n = stop_at if stop_at is not None else flown.count
-    result, left = flown.result(config, law, design, n)
+    result, left = flown.result(config, law, design, n, names)
     factors = lhs if lhs is not None else sample_factors(config, sampler, seed, 0, n)
     inputs = dispersed_inputs(config, factors[:n])
     mc = MonteCarloResult(
@@ -304,20 +325,21 @@ def run_montecarlo(
 def _check_settings(samples: int, sampler: str, seed: int, chunk_size: int,
                     stop_ci_width_m: float | None) -> None:
     if not 2 <= samples <= MAX_SAMPLES:
-        raise ConfigError(f"--samples {samples}: must be within 2-{MAX_SAMPLES:,} (every "
+        raise ArgumentError("samples", f"{samples}: must be within 2-{MAX_SAMPLES:,} (every "
                           "result is kept in memory, about 0.4 kB a sample)")
     if sampler not in SAMPLERS:
-        raise ConfigError(f"--sampler {sampler}: choose one of {', '.join(SAMPLERS)}")
+        raise ArgumentError("sampler", f"{sampler}: choose one of {', '.join(SAMPLERS)}")
     if seed < 0:
-        raise ConfigError(f"--seed {seed}: must be a non-negative integer")
+        raise ArgumentError("seed", f"{seed}: must be a non-negative integer")
     if chunk_size < 1:
-        raise ConfigError(f"--chunk {chunk_size}: must be at least 1")
+        raise ArgumentError("chunk_size", f"{chunk_size}: must be at least 1")
     if stop_ci_width_m is not None:
         if not (stop_ci_width_m > 0 and math.isfinite(stop_ci_width_m)):
-            raise ConfigError(f"--stop-ci-width {stop_ci_width_m}: must be a positive number")
+            raise ArgumentError("stop_ci_width_m",
+                                f"{stop_ci_width_m}: must be a positive number")
         if sampler == "lhs":
-            raise ConfigError("--stop-ci-width needs --sampler mc or sobol: a Latin "
-                              "hypercube is only balanced over all its samples")
+            raise ArgumentError("stop_ci_width_m", "needs {sampler} mc or sobol: a Latin "
+                                "hypercube is only balanced over all its samples", ("sampler",))
 
 
 def std_confidence_interval(values: np.ndarray, level: float = 0.95) -> tuple[float, float]:
@@ -469,6 +491,9 @@ def summarize(mc: MonteCarloResult, config: Config,
         summary["guidance"] = guidance_summary(mc.result.guidance)
     if mc.result.loads is not None:
         summary["loads"] = loads_summary(mc.result.loads, ok)
+    if mc.result.derived:  # the derived outputs asked for, over the flights that ended
+        summary["outputs"] = {name: describe(values[ok], None)
+                              for name, values in mc.result.derived.items()}
     return strict_json(summary)
 
 

@@ -19,7 +19,6 @@ import scipy
 import tomli_w
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
-from robust_ascent import __version__
 from robust_ascent.config import with_law
 from robust_ascent.config.io import (
     describe_validation_error,
@@ -51,6 +50,7 @@ from robust_ascent.studies.results import (
 )
 from robust_ascent.studies.tables import paper_design_table, table_3
 from robust_ascent.studies.verdicts import claims
+from robust_ascent.version import __version__
 
 QUICK_ALGORITHM = {"population": 12, "generations": 6}
 QUICK_ROBUST_SAMPLES = 10

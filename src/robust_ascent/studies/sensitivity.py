@@ -23,7 +23,7 @@ import numpy as np
 
 from robust_ascent.config.models import Config, Tolerances
 from robust_ascent.data.aero_tables import load_aero_table
-from robust_ascent.errors import ConfigError
+from robust_ascent.errors import ArgumentError, ConfigError
 from robust_ascent.executors import make_executor
 from robust_ascent.guidance import law_of
 from robust_ascent.jsonable import strict_json
@@ -165,14 +165,14 @@ def run_sensitivity(
     see a complete sample.
     """
     if not 2 <= samples <= MAX_BASE_SAMPLES:
-        raise ConfigError(f"--samples {samples}: must be within 2-{MAX_BASE_SAMPLES:,}")
+        raise ArgumentError("samples", f"{samples}: must be within 2-{MAX_BASE_SAMPLES:,}")
     if samples & (samples - 1):
-        raise ConfigError(f"--samples {samples}: give a power of 2 (Saltelli's points come "
+        raise ArgumentError("samples", f"{samples}: give a power of 2 (Saltelli's points come "
                           "from a Sobol sequence, balanced only at powers of 2)")
     if seed < 0:
-        raise ConfigError(f"--seed {seed}: must be a non-negative integer")
+        raise ArgumentError("seed", f"{seed}: must be a non-negative integer")
     if chunk_size < 1:
-        raise ConfigError(f"--chunk {chunk_size}: must be at least 1")
+        raise ArgumentError("chunk_size", f"{chunk_size}: must be at least 1")
     law = law_of(config)
     answer = law.flight(law.basic_design(config) if design is None else design, config)
     row = answer.designs
