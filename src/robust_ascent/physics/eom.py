@@ -289,8 +289,15 @@ def derivatives(t_s, s, rhs, law_state, tables):
     (physics.guidance.law_state), ``tables`` the batch's physics.state.Tables."""
     if _yawing(rhs, law_state):
         return derivatives_out_of_plane(t_s, s, rhs, law_state, tables)
-    theta, alpha, thrust, drag, lift = _forces(t_s, s, rhs, law_state, tables)
+    # written out, not through _forces: inlined here that measured 8-9 % slower (numba;
+    # benchmarks/derived_outputs.py --only none against the parent commit, 2026-12-17)
+    v = s[SPEED]
     env = tables.env
+    theta, alpha, _, pressure, density, sound = attitude(t_s, s, rhs, law_state, tables)
+    cd, cl = aero_coefficients_indexed(v / sound, alpha, tables.mach_grid, tables.mach_index,
+                                       tables.alpha_grid_deg, tables.alpha_index, tables.aero,
+                                       tables.mach_cubic)
+    thrust, drag, lift = forces_n(v, pressure, density, cd, cl, env[ENV_REFERENCE_AREA_M2], rhs)
     # in the plane of V: the normal force times cos(mu) = 1, no lateral one (sin(mu) = 0)
     return _rates(s, rhs, env, thrust * math.cos(alpha) - drag,
                   thrust * math.sin(alpha) + lift, 0.0, theta)
