@@ -30,11 +30,11 @@ import numpy as np
 from robust_ascent.config.models import Config
 from robust_ascent.errors import ArgumentError
 from robust_ascent.physics import flight
+from robust_ascent.physics.propulsion import STANDARD_GRAVITY_MPS2
 from robust_ascent.physics.state import ALTITUDE, FLIGHT_PATH_ANGLE, MASS, SPEED
 from robust_ascent.plan import FlightPlan
 from robust_ascent.staging import EVENT_EPS_S
 
-G0_MPS2 = 9.80665  # standard gravity (CGPM 1901), for the axial acceleration in g0
 OUTPUTS = {
     "max_dynamic_pressure": "largest dynamic pressure and its time",
     "max_q_alpha": "largest q |alpha|",
@@ -121,7 +121,8 @@ def columns(names: Sequence[str], config: Config, plan: FlightPlan,
             parts.append(np.degrees(loads[:, flight.LOAD_MAX_ALPHA]))
         elif name == "max_axial_acceleration":
             axial = out.derived[:, flight.DERIVED_MAX_AXIAL]
-            parts += [axial, axial / G0_MPS2, out.derived[:, flight.DERIVED_MAX_AXIAL_TIME]]
+            parts += [axial, axial / STANDARD_GRAVITY_MPS2,
+                      out.derived[:, flight.DERIVED_MAX_AXIAL_TIME]]
         elif name == "staging":
             for e in range(plan.burnout_s.shape[1]):
                 for times in (plan.burnout_s[:, e], plan.separation_s[:, e]):
@@ -150,10 +151,3 @@ def as_table(names: Sequence[str], config: Config, values: np.ndarray) -> dict[s
     """{column: (N,) array} of a ``columns`` matrix."""
     return {column: values[:, j] for j, column in
             enumerate(column_names(names, config))}
-
-
-def describe() -> str:
-    """One line per output name, for help texts."""
-    width = max(map(len, OUTPUTS))
-    return "\n".join(f"{name:<{width}}  {text}" for name, text in OUTPUTS.items())
-

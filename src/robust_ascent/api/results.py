@@ -109,22 +109,22 @@ class SimulationRun:
     def plot(self, i: int = 0) -> Any:
         """history.png's figure of design i: h, V, gamma, m and theta against time (needs
         ``history=True``)."""
-        result = self.result
-        title = f"{result.law.name}: {result.law.describe_design(result.designs[i])}"
-        return _closed(history_figure(self._history(i), title, self.config))
+        return _closed(history_figure(self._history(i), self._title(i), self.config))
+
+    def _title(self, i: int) -> str:
+        law = self.result.law
+        return f"{law.name}: {law.describe_design(self.result.designs[i])}"
 
     def save(self, folder: str | Path, *, overwrite: bool = False, i: int = 0) -> list[str]:
         """Write what ``ascent simulate --out folder`` writes for design i (history.csv,
         history.png, summary.json; needs ``history=True``); the names written."""
         history = self._history(i)
-        result = self.result
-        title = f"{result.law.name}: {result.law.describe_design(result.designs[i])}"
 
         def write(scratch: Path) -> None:
             write_history_csv(history, scratch / "history.csv", self.config)
-            plot_history(history, scratch / "history.png", title, self.config)
-            (scratch / "summary.json").write_text(json.dumps(result.summary(i), indent=2)
-                                                  + "\n")
+            plot_history(history, scratch / "history.png", self._title(i), self.config)
+            (scratch / "summary.json").write_text(json.dumps(self.result.summary(i),
+                                                             indent=2) + "\n")
 
         return _saved(folder, overwrite, write)
 

@@ -39,12 +39,7 @@ from robust_ascent.optimize.checkpoint import load_checkpoint
 from robust_ascent.simulate import simulate as simulate_designs
 from robust_ascent.studies.montecarlo import DEFAULT_CHUNK, run_montecarlo
 from robust_ascent.studies.reliability import DEFAULT_PROBABILITY
-from robust_ascent.studies.reproduce import (
-    MAX_SAMPLES,
-    QUICK_MC_SAMPLES,
-    Settings,
-    run_reproduction,
-)
+from robust_ascent.studies.reproduce import reproduction_settings, run_reproduction
 from robust_ascent.studies.sensitivity import run_sensitivity
 
 ConfigLike = Config | str | Path
@@ -53,7 +48,6 @@ text (a string with a line break): what load_config takes."""
 DesignLike = Sequence[float] | Mapping[str, float] | None
 """A design: the law's variables in its order, or by name ({"t1_s": 150.0, ...}); None
 for the law's basic design."""
-REPRODUCTION_SAMPLES = 1000
 
 
 def as_config(config: ConfigLike | None, law: str | None = None) -> Config:
@@ -218,14 +212,8 @@ def optimize(
         return OptimizationRun(state["config"], state["study"], result)
     cfg = as_config(config, law)
     the_study = study if isinstance(study, Study) else load_study(study)
-    changes: dict[str, Any] = {}
-    for key, value in (("algorithm.generations", generations),
-                       ("algorithm.population", population), ("robust.samples", samples),
-                       ("seed", seed), ("constraints.handling", constraints)):
-        if value is not None:
-            changes[key] = value
-    if changes:
-        the_study = _study_replaced(the_study, changes)
+    the_study = study_overridden(the_study, generations=generations, population=population,
+                                 samples=samples, seed=seed, constraints=constraints)
     algorithm = algorithm or ("nsga2" if mode == "pareto" else "ga")
     with Reporter(progress, "generations", "optimisation",
                   the_study.algorithm.generations) as update:
@@ -234,15 +222,18 @@ def optimize(
     return OptimizationRun(cfg, the_study, result)
 
 
-def _study_replaced(study: Study, changes: dict[str, Any]) -> Study:
-    """The study with dotted-path changes, validated (ConfigError naming the field)."""
+def study_overridden(study: Study, *, generations: int | None = None,
+                     population: int | None = None, samples: int | None = None,
+                     seed: int | None = None, constraints: str | None = None) -> Study:
+    """The study with the settings given (None: the study's own), validated: ConfigError
+    ``study: FIELD: ...`` (``optimize`` and ``ascent optimize``'s flags)."""
     data = study.model_dump()
-    for path, value in changes.items():
-        *tables, leaf = path.split(".")
-        node = data
-        for name in tables:
-            node = node[name]
-        node[leaf] = value
+    for table, key, value in (("algorithm", "generations", generations),
+                              ("algorithm", "population", population),
+                              ("robust", "samples", samples), (None, "seed", seed),
+                              ("constraints", "handling", constraints)):
+        if value is not None:
+            (data if table is None else data[table])[key] = value
     try:
         return type(study).model_validate(data, strict=False)
     except ValidationError as exc:
@@ -265,13 +256,7 @@ def reproduce(
     report."""
     cfg = as_config(config)
     the_study = study if isinstance(study, Study) else load_study(study)
-    count = samples if samples is not None else (QUICK_MC_SAMPLES if quick
-                                                 else REPRODUCTION_SAMPLES)
-    if not 2 <= count <= MAX_SAMPLES:
-        raise ArgumentError("samples", f"{count}: must be within 2-{MAX_SAMPLES:,}")
-    if not 0 <= seed < 2**63:
-        raise ArgumentError("seed", f"{seed}: must be a non-negative integer below 2^63")
-    settings = Settings(samples=count, seed=seed, quick=quick)
+    settings = reproduction_settings(samples, seed, quick)
     with Reporter(progress, "stages", "reproduction") as update:
         rep = run_reproduction(cfg, the_study, settings, advance=update,
                                command_line=("robust_ascent.reproduce",))

@@ -9,14 +9,13 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from pydantic import ValidationError
 from rich.console import Console
 from rich.markup import escape
 from rich.table import Table
 
+from robust_ascent.api.runs import study_overridden
 from robust_ascent.cli.common import load_cli_config, say_written
 from robust_ascent.cli.progress import GenerationProgressBar
-from robust_ascent.config.io import describe_validation_error
 from robust_ascent.errors import ConfigError, RobustAscentError
 from robust_ascent.guidance import law_named, law_of
 from robust_ascent.optimize import load_study, optimize
@@ -55,7 +54,9 @@ def cmd_optimize(args: argparse.Namespace) -> int:
         total = None
     else:
         cfg = load_cli_config(args)
-        study = _study_with_overrides(load_study(args.study), args)
+        study = study_overridden(load_study(args.study), generations=args.generations,
+                                 population=args.population, samples=args.samples,
+                                 seed=args.seed, constraints=args.constraints)
         total = study.algorithm.generations
     if args.bound and args.resume is not None:
         raise ConfigError("--bound applies to a new run: drop --resume, or solve the bound with "
@@ -151,24 +152,6 @@ def _add_bound(result: Any, cfg: Any, quiet: bool) -> None:
         result.extra["bound"] = design_bound(cfg, design)
     except RobustAscentError as exc:  # the optimisation's result stands without it
         result.extra["bound"] = {"error": str(exc)}
-
-
-def _study_with_overrides(study: Any, args: argparse.Namespace) -> Any:
-    algorithm = {k: v for k, v in (("generations", args.generations),
-                                   ("population", args.population)) if v is not None}
-    robust = {"samples": args.samples} if args.samples is not None else {}
-    data = study.model_dump()
-    data["algorithm"].update(algorithm)
-    data["robust"].update(robust)
-    if args.seed is not None:
-        data["seed"] = args.seed
-    if args.constraints is not None:
-        data["constraints"]["handling"] = args.constraints
-    try:
-        return type(study).model_validate(data, strict=False)
-    except ValidationError as exc:
-        flag = describe_validation_error(exc)
-        raise ConfigError(f"study: {flag}") from None
 
 
 def _print_front(result: Any) -> None:

@@ -12,14 +12,10 @@ from robust_ascent.errors import ConfigError
 from robust_ascent.optimize import Study
 from robust_ascent.report.reproduce import write_reproduction
 from robust_ascent.studies.reproduce import (
-    MAX_SAMPLES,
-    QUICK_MC_SAMPLES,
-    Settings,
     load_run_file,
+    reproduction_settings,
     run_reproduction,
 )
-
-DEFAULT_SAMPLES = 1000
 
 
 def cmd_reproduce(args: argparse.Namespace) -> None:
@@ -35,14 +31,7 @@ def cmd_reproduce(args: argparse.Namespace) -> None:
     else:
         cfg = load_config(args.config)
         study = Study()
-        samples = args.samples if args.samples is not None else (
-            QUICK_MC_SAMPLES if args.quick else DEFAULT_SAMPLES)
-        seed = args.seed if args.seed is not None else 0
-        if not 2 <= samples <= MAX_SAMPLES:
-            raise ConfigError(f"--samples {samples}: must be within 2-{MAX_SAMPLES:,}")
-        if not 0 <= seed < 2**63:
-            raise ConfigError(f"--seed {seed}: must be a non-negative integer below 2^63")
-        settings = Settings(samples=samples, seed=seed, quick=args.quick)
+        settings = reproduction_settings(args.samples, args.seed, args.quick)
     check_out(args)
     with StageProgress(enabled=not args.no_progress) as progress:
         rep = run_reproduction(cfg, study, settings, stage=progress.stage,

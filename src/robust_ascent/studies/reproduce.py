@@ -27,7 +27,7 @@ from robust_ascent.config.io import (
     reject_non_finite,
 )
 from robust_ascent.config.models import Config
-from robust_ascent.errors import ConfigError, RobustAscentError
+from robust_ascent.errors import ArgumentError, ConfigError, RobustAscentError
 from robust_ascent.guidance import law_of
 from robust_ascent.optimize import Study, optimize
 from robust_ascent.optimize.run import OptimizationResult
@@ -84,6 +84,23 @@ def library_versions() -> dict[str, str]:
             "numpy": numpy.__version__, "numba": numba.__version__, "scipy": scipy.__version__,
             "matplotlib": metadata.version("matplotlib"),  # installed, not imported
             "machine": f"{platform.platform()}, {os.cpu_count()} CPUs"}
+
+
+DEFAULT_SAMPLES = 1000
+"""The Monte Carlo samples of a reproduction (QUICK_MC_SAMPLES with ``quick``)."""
+
+
+def reproduction_settings(samples: int | None = None, seed: int | None = None,
+                          quick: bool = False) -> Settings:
+    """The run's Settings (``samples`` None: DEFAULT_SAMPLES, or QUICK_MC_SAMPLES when
+    ``quick``; ``seed`` None: 0), checked: ArgumentError naming the argument."""
+    count = samples if samples is not None else (QUICK_MC_SAMPLES if quick else DEFAULT_SAMPLES)
+    seed = 0 if seed is None else seed
+    if not 2 <= count <= MAX_SAMPLES:
+        raise ArgumentError("samples", f"{count}: must be within 2-{MAX_SAMPLES:,}")
+    if not 0 <= seed < 2**63:
+        raise ArgumentError("seed", f"{seed}: must be a non-negative integer below 2^63")
+    return Settings(samples=count, seed=seed, quick=quick)
 
 
 def run_reproduction(
