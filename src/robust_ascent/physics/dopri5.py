@@ -86,30 +86,76 @@ EVALUATIONS_PER_STEP = 6
 
 
 @inline_kernel
-def _weighted(j, weights, stages):
-    """sum_m weights[m] stages[m][j], summed in order (as the tableau's rows are written)."""
-    total = weights[0] * stages[0][j]
-    for m in range(1, len(weights)):
-        total += weights[m] * stages[m][j]
-    return total
+def _combine1(s, dt, w1, k1):
+    """s + dt (w1 k1 + ... + wn kn), component by component of the state, the terms summed
+    in order (as the tableau's rows are written). One function per number of terms,
+    written out: a generic loop over tuples of stages, inlined at every use, took the first
+    compile some seconds."""
+    return (s[0] + dt * (w1 * k1[0]),
+            s[1] + dt * (w1 * k1[1]),
+            s[2] + dt * (w1 * k1[2]),
+            s[3] + dt * (w1 * k1[3]),
+            s[4] + dt * (w1 * k1[4]),
+            s[5] + dt * (w1 * k1[5]),
+            s[6] + dt * (w1 * k1[6]))
 
 
 @inline_kernel
-def _combine(s, dt, weights, stages):
-    """s + dt sum_m weights[m] stages[m], component by component of the state."""
-    return (s[0] + dt * _weighted(0, weights, stages), s[1] + dt * _weighted(1, weights, stages),
-            s[2] + dt * _weighted(2, weights, stages), s[3] + dt * _weighted(3, weights, stages),
-            s[4] + dt * _weighted(4, weights, stages), s[5] + dt * _weighted(5, weights, stages),
-            s[6] + dt * _weighted(6, weights, stages))
+def _combine2(s, dt, w1, w2, k1, k2):
+    """``_combine1`` with 2 terms."""
+    return (s[0] + dt * (w1 * k1[0] + w2 * k2[0]),
+            s[1] + dt * (w1 * k1[1] + w2 * k2[1]),
+            s[2] + dt * (w1 * k1[2] + w2 * k2[2]),
+            s[3] + dt * (w1 * k1[3] + w2 * k2[3]),
+            s[4] + dt * (w1 * k1[4] + w2 * k2[4]),
+            s[5] + dt * (w1 * k1[5] + w2 * k2[5]),
+            s[6] + dt * (w1 * k1[6] + w2 * k2[6]))
+
+
+@inline_kernel
+def _combine3(s, dt, w1, w2, w3, k1, k2, k3):
+    """``_combine1`` with 3 terms."""
+    return (s[0] + dt * (w1 * k1[0] + w2 * k2[0] + w3 * k3[0]),
+            s[1] + dt * (w1 * k1[1] + w2 * k2[1] + w3 * k3[1]),
+            s[2] + dt * (w1 * k1[2] + w2 * k2[2] + w3 * k3[2]),
+            s[3] + dt * (w1 * k1[3] + w2 * k2[3] + w3 * k3[3]),
+            s[4] + dt * (w1 * k1[4] + w2 * k2[4] + w3 * k3[4]),
+            s[5] + dt * (w1 * k1[5] + w2 * k2[5] + w3 * k3[5]),
+            s[6] + dt * (w1 * k1[6] + w2 * k2[6] + w3 * k3[6]))
+
+
+@inline_kernel
+def _combine4(s, dt, w1, w2, w3, w4, k1, k2, k3, k4):
+    """``_combine1`` with 4 terms."""
+    return (s[0] + dt * (w1 * k1[0] + w2 * k2[0] + w3 * k3[0] + w4 * k4[0]),
+            s[1] + dt * (w1 * k1[1] + w2 * k2[1] + w3 * k3[1] + w4 * k4[1]),
+            s[2] + dt * (w1 * k1[2] + w2 * k2[2] + w3 * k3[2] + w4 * k4[2]),
+            s[3] + dt * (w1 * k1[3] + w2 * k2[3] + w3 * k3[3] + w4 * k4[3]),
+            s[4] + dt * (w1 * k1[4] + w2 * k2[4] + w3 * k3[4] + w4 * k4[4]),
+            s[5] + dt * (w1 * k1[5] + w2 * k2[5] + w3 * k3[5] + w4 * k4[5]),
+            s[6] + dt * (w1 * k1[6] + w2 * k2[6] + w3 * k3[6] + w4 * k4[6]))
+
+
+@inline_kernel
+def _combine5(s, dt, w1, w2, w3, w4, w5, k1, k2, k3, k4, k5):
+    """``_combine1`` with 5 terms."""
+    return (s[0] + dt * (w1 * k1[0] + w2 * k2[0] + w3 * k3[0] + w4 * k4[0] + w5 * k5[0]),
+            s[1] + dt * (w1 * k1[1] + w2 * k2[1] + w3 * k3[1] + w4 * k4[1] + w5 * k5[1]),
+            s[2] + dt * (w1 * k1[2] + w2 * k2[2] + w3 * k3[2] + w4 * k4[2] + w5 * k5[2]),
+            s[3] + dt * (w1 * k1[3] + w2 * k2[3] + w3 * k3[3] + w4 * k4[3] + w5 * k5[3]),
+            s[4] + dt * (w1 * k1[4] + w2 * k2[4] + w3 * k3[4] + w4 * k4[4] + w5 * k5[4]),
+            s[5] + dt * (w1 * k1[5] + w2 * k2[5] + w3 * k3[5] + w4 * k4[5] + w5 * k5[5]),
+            s[6] + dt * (w1 * k1[6] + w2 * k2[6] + w3 * k3[6] + w4 * k4[6] + w5 * k5[6]))
 
 
 @inline_kernel
 def error_norm(s, new, dt, stages, tolerance):
     """HNW's RMS norm of the embedded error estimate dt sum (b_i - b*_i) k_i, in units of the
     tolerance; ``stages`` = (k1, k3, k4, k5, k6, k7) (b2 = b*2 = 0)."""
+    k1, k3, k4, k5, k6, k7 = stages
     total = 0.0
     for j in range(STATE_SIZE):
-        e = dt * _weighted(j, (E1, E3, E4, E5, E6, E7), stages)
+        e = dt * (E1 * k1[j] + E3 * k3[j] + E4 * k4[j] + E5 * k5[j] + E6 * k6[j] + E7 * k7[j])
         scale = tolerance * (ERROR_FLOOR[j] + max(abs(s[j]), abs(new[j])))
         total += (e / scale) * (e / scale)
     return math.sqrt(total / STATE_SIZE)
@@ -122,19 +168,19 @@ def dopri5_step(t, dt, s, k1, rhs, law_state, tables, tolerance):
     physics.eom.derivatives's); k7 = f(t + dt, y1) is the next step's first stage
     (FSAL), err the error norm at ``tolerance`` (accept when <= 1) and q the dense output's last
     term (``dense_state``)."""
-    k2 = derivatives(t + C2 * dt, _combine(s, dt, (A21,), (k1,)), rhs, law_state, tables)
-    k3 = derivatives(t + C3 * dt, _combine(s, dt, (A31, A32), (k1, k2)), rhs, law_state,
+    k2 = derivatives(t + C2 * dt, _combine1(s, dt, A21, k1), rhs, law_state, tables)
+    k3 = derivatives(t + C3 * dt, _combine2(s, dt, A31, A32, k1, k2), rhs, law_state,
                      tables)
-    k4 = derivatives(t + C4 * dt, _combine(s, dt, (A41, A42, A43), (k1, k2, k3)), rhs,
+    k4 = derivatives(t + C4 * dt, _combine3(s, dt, A41, A42, A43, k1, k2, k3), rhs,
                      law_state, tables)
-    k5 = derivatives(t + C5 * dt, _combine(s, dt, (A51, A52, A53, A54), (k1, k2, k3, k4)), rhs,
+    k5 = derivatives(t + C5 * dt, _combine4(s, dt, A51, A52, A53, A54, k1, k2, k3, k4), rhs,
                      law_state, tables)
-    k6 = derivatives(t + dt, _combine(s, dt, (A61, A62, A63, A64, A65), (k1, k2, k3, k4, k5)),
+    k6 = derivatives(t + dt, _combine5(s, dt, A61, A62, A63, A64, A65, k1, k2, k3, k4, k5),
                      rhs, law_state, tables)
-    new = _combine(s, dt, (B1, B3, B4, B5, B6), (k1, k3, k4, k5, k6))
+    new = _combine5(s, dt, B1, B3, B4, B5, B6, k1, k3, k4, k5, k6)
     k7 = derivatives(t + dt, new, rhs, law_state, tables)
     zero = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
-    q = _combine(zero, dt, (D1, D3, D4, D5, D6), (k1, k3, k4, k5, k6))
+    q = _combine5(zero, dt, D1, D3, D4, D5, D6, k1, k3, k4, k5, k6)
     q = (q[0] + dt * D7 * k7[0], q[1] + dt * D7 * k7[1], q[2] + dt * D7 * k7[2],
          q[3] + dt * D7 * k7[3], q[4] + dt * D7 * k7[4], q[5] + dt * D7 * k7[5],
          q[6] + dt * D7 * k7[6])

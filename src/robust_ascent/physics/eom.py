@@ -304,25 +304,34 @@ def derivatives(t_s, s, rhs, law_state, tables):
 
 
 @kernel
-def sensed_acceleration_mps2(t_s, s, rhs, law_state, tables):
-    """|T + D + L| / m: what an accelerometer measures (eq. 1's non-gravitational forces)."""
+def accelerations_mps2(t_s, s, rhs, law_state, tables):
+    """(sensed, axial), m/s^2, at time t and state s: |T + D + L| / m, what an accelerometer
+    measures (eq. 1's non-gravitational forces), and (T - D cos(alpha) + L sin(alpha)) / m,
+    the non-gravitational acceleration along the thrust axis (the longitudinal load factor
+    times g0), alpha the total angle of attack flown. Drag lies along -V and lift normal to V
+    in the plane of V and the axis, so their parts along the axis are -D cos(alpha) and
+    L sin(alpha), in the plane or out of it. One compiled function for both: each inlined
+    copy of the forces cost the first compile some ten seconds."""
+    _, alpha, thrust, drag, lift = _forces(t_s, s, rhs, law_state, tables)
+    axial = (thrust - drag * math.cos(alpha) + lift * math.sin(alpha)) / s[MASS]
     if _yawing(rhs, law_state):
         along, normal, lateral, _ = forces_out_of_plane(s, rhs, law_state, tables, t_s)
-        return math.sqrt(along * along + normal * normal + lateral * lateral) / s[MASS]
-    _, alpha, thrust, drag, lift = _forces(t_s, s, rhs, law_state, tables)
+        return math.sqrt(along * along + normal * normal + lateral * lateral) / s[MASS], axial
     along = thrust * math.cos(alpha) - drag
     normal = thrust * math.sin(alpha) + lift
-    return math.sqrt(along * along + normal * normal) / s[MASS]
+    return math.sqrt(along * along + normal * normal) / s[MASS], axial
 
 
-@kernel
+@inline_kernel
+def sensed_acceleration_mps2(t_s, s, rhs, law_state, tables):
+    """|T + D + L| / m (``accelerations_mps2``)."""
+    return accelerations_mps2(t_s, s, rhs, law_state, tables)[0]
+
+
+@inline_kernel
 def axial_acceleration_mps2(t_s, s, rhs, law_state, tables):
-    """(T - D cos(alpha) + L sin(alpha)) / m, m/s^2: the non-gravitational acceleration along
-    the thrust axis (the longitudinal load factor times g0), alpha the total angle of attack
-    flown. Drag lies along -V and lift normal to V in the plane of V and the axis, so their
-    parts along the axis are -D cos(alpha) and L sin(alpha), in the plane or out of it."""
-    _, alpha, thrust, drag, lift = _forces(t_s, s, rhs, law_state, tables)
-    return (thrust - drag * math.cos(alpha) + lift * math.sin(alpha)) / s[MASS]
+    """(T - D cos(alpha) + L sin(alpha)) / m (``accelerations_mps2``)."""
+    return accelerations_mps2(t_s, s, rhs, law_state, tables)[1]
 
 
 @inline_kernel
