@@ -6,8 +6,13 @@ on the paper's law, then on the closed-loop law.
 
     python benchmarks/optimize.py [--repeats 3] [--samples 100] [--no-closed-loop]
 
+The GA's efficiency is its trajectories per second over the kernel's own rate on the same
+flights: the kernel's wall time inside the GA (every ``plan`` batch it flies, timed at the
+kernel's entry) over the GA's wall time. What it lacks of 1 is the per-generation work
+outside the kernel (plans, dispersed inputs, statistics, pymoo).
+
 Last line: ``robust_ga_wall_s=<new> baseline_robust_ga_wall_s=<RK4 2 s> speedup=<ratio>
-trajectories_per_second=<new> closed_loop_robust_ga_wall_s=<new>
+trajectories_per_second=<new> ga_efficiency=<new, median> closed_loop_robust_ga_wall_s=<new>
 closed_loop_baseline_wall_s=<RK4>`` (medians; the closed-loop fields only with it).
 """
 
@@ -16,13 +21,41 @@ from __future__ import annotations
 import argparse
 import statistics
 import time
+from collections.abc import Callable
 
+from robust_ascent import plan
 from robust_ascent.config import Config, load_config, with_law
 from robust_ascent.guidance import law_named
 from robust_ascent.optimize import Study, optimize
 from robust_ascent.optimize.study import Algorithm, Robust
 
 TARGET_SPEEDUP = 1.8
+TARGET_GA_EFFICIENCY = 0.85
+
+
+class KernelClock:
+    """Wall time and trajectories of every batch the kernel flies while installed (it wraps
+    ``robust_ascent.plan._fly``, the one door to ``physics.flight.fly_batch``)."""
+
+    def __init__(self) -> None:
+        self.seconds = 0.0
+        self.trajectories = 0
+        self._inner: Callable | None = None
+
+    def __enter__(self) -> KernelClock:
+        self._inner = inner = plan._fly
+
+        def timed(flight_plan, out) -> None:
+            start = time.perf_counter()
+            inner(flight_plan, out)
+            self.seconds += time.perf_counter() - start
+            self.trajectories += flight_plan.size
+
+        plan._fly = timed  # type: ignore[assignment]
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        plan._fly = self._inner  # type: ignore[assignment]
 
 
 def rk4_baseline(config: Config) -> Config:
@@ -31,21 +64,25 @@ def rk4_baseline(config: Config) -> Config:
 
 
 def run_alternated(configs: dict[str, Config], study: Study, repeats: int
-                   ) -> tuple[dict[str, list[float]], dict[str, object]]:
+                   ) -> tuple[dict[str, list[float]], dict[str, object], dict[str, list[float]]]:
     """Wall times of the robust GA with each configuration, alternated A B B A ...; the
-    last result of each."""
+    last result of each; the kernel's share of each run's wall time."""
     warm = Study(algorithm=Algorithm(population=4, generations=1), robust=Robust(samples=2))
     for config in configs.values():
         optimize(config, warm, "robust", "ga")  # compile / load the kernels
     walls: dict[str, list[float]] = {k: [] for k in configs}
+    shares: dict[str, list[float]] = {k: [] for k in configs}
     results: dict[str, object] = {}
     names = list(configs)
     for r in range(repeats):
         for name in names if r % 2 == 0 else names[::-1]:
-            start = time.perf_counter()
-            results[name] = optimize(configs[name], study, "robust", "ga")
-            walls[name].append(time.perf_counter() - start)
-    return walls, results
+            with KernelClock() as clock:
+                start = time.perf_counter()
+                results[name] = optimize(configs[name], study, "robust", "ga")
+                wall = time.perf_counter() - start
+            walls[name].append(wall)
+            shares[name].append(clock.seconds / wall)
+    return walls, results, shares
 
 
 def _describe(name: str, walls: list[float], result) -> str:
@@ -68,7 +105,7 @@ def main() -> None:
     study = Study(robust=Robust(samples=args.samples), seed=args.seed)
     configs = {"new": config, "baseline": rk4_baseline(config)}
 
-    walls, results = run_alternated(configs, study, args.repeats)
+    walls, results, shares = run_alternated(configs, study, args.repeats)
     trajectories = results["new"].trajectories  # type: ignore[attr-defined]
     print(f"robust GA: population {study.algorithm.population}, {study.algorithm.generations} "
           f"generations, {args.samples} samples, {trajectories:,} trajectories per run")
@@ -77,11 +114,19 @@ def main() -> None:
     print(_describe("baseline (rk4, 2 s)", walls["baseline"], results["baseline"]))
     new, base = statistics.median(walls["new"]), statistics.median(walls["baseline"])
     speedup = base / new
+    efficiency = statistics.median(shares["new"])
+    print(f"GA efficiency (the kernel's share of the GA's wall time, new default): "
+          f"{', '.join(f'{e:.3f}' for e in shares['new'])}; median {efficiency:.3f}: "
+          f"{trajectories / new:,.0f} trajectories/s in the GA against the kernel's "
+          f"{trajectories / new / efficiency:,.0f} on the same flights "
+          f"({'meets' if efficiency >= TARGET_GA_EFFICIENCY else 'misses'} the target of "
+          f">= {TARGET_GA_EFFICIENCY:g})")
     line = (f"robust_ga_wall_s={new:.2f} baseline_robust_ga_wall_s={base:.2f} "
-            f"speedup={speedup:.2f} trajectories_per_second={trajectories / new:.0f}")
+            f"speedup={speedup:.2f} trajectories_per_second={trajectories / new:.0f} "
+            f"ga_efficiency={efficiency:.3f}")
     if not args.no_closed_loop:
         guided = {k: with_law(c, "closed-loop") for k, c in configs.items()}
-        guided_walls, guided_results = run_alternated(guided, study, args.repeats)
+        guided_walls, guided_results, _ = run_alternated(guided, study, args.repeats)
         print("closed-loop law:")
         for key, label in (("new", "new default"), ("baseline", "baseline")):
             g = guided_results[key].best  # type: ignore[attr-defined]

@@ -15,7 +15,9 @@ cut-off on target), also alternated, for its rates and terminal accuracy.
     python benchmarks/throughput.py [--samples 20000] [--repeats 5] [--threads N]
 
 Last line: ``trajectories_per_second=<new> altitude_error_m=<new, worst>
-baseline_trajectories_per_second=<RK4 2 s> speedup=<ratio of the medians>``.
+baseline_trajectories_per_second=<RK4 2 s> speedup=<ratio of the medians>
+closed_loop_trajectories_per_second=<new, closed loop> closed_loop_ratio=<closed loop over
+open loop, the new default's medians in this run>``.
 """
 
 from __future__ import annotations
@@ -53,6 +55,10 @@ CLOSED_LOOP_DESIGNS = np.array([
 TARGET_SPEEDUP = 2.0
 TARGET_ALTITUDE_ERROR_M = 10.0
 TARGET_SPEED_ERROR_MPS = 0.05
+TARGET_CLOSED_LOOP_RATIO = 0.65
+CUTOFF_MISS_ALTITUDE_M = 0.1
+CUTOFF_MISS_SPEED_MPS = 1e-4
+"""The closed-loop cut-off misses (h, V) must lie within these of the reference path's."""
 
 
 def dispersed_inputs(config, n: int, seed: int) -> tuple[ElementArrays, np.ndarray]:
@@ -184,9 +190,19 @@ def main() -> None:
                                    result.status, strict=True):
             print(f"closed-loop design {x.tolist()} ({status}, {key}): misses h, V, gamma "
                   f"{_fmt(miss)}")
-    for x, miss in zip(CLOSED_LOOP_DESIGNS, _misses(guided["new"], reference[1]),
-                       strict=True):
+    reference_misses = _misses(guided["new"], reference[1])
+    for x, miss in zip(CLOSED_LOOP_DESIGNS, reference_misses, strict=True):
         print(f"closed-loop design {x.tolist()} (reference): misses h, V, gamma {_fmt(miss)}")
+    new_result = fly(compile_plan(guided["new"], CLOSED_LOOP_DESIGNS), guided["new"])
+    cut = (np.asarray(new_result.status) == "ok") & (np.asarray(reference[1].status) == "ok")
+    apart = np.abs(_misses(guided["new"], new_result) - reference_misses)[cut]
+    cutoff_ok = bool(apart[:, 0].max() <= CUTOFF_MISS_ALTITUDE_M
+                     and apart[:, 1].max() <= CUTOFF_MISS_SPEED_MPS)
+    print(f"closed-loop cut-off misses of the {int(cut.sum())} designs cut off on target, "
+          f"against the reference's: h within "
+          f"{apart[:, 0].max():.4f} m, V within {apart[:, 1].max():.2e} m/s "
+          f"({'meets' if cutoff_ok else 'misses'} <= {CUTOFF_MISS_ALTITUDE_M:g} m, "
+          f"<= {CUTOFF_MISS_SPEED_MPS:g} m/s)")
 
     rate, base = timings["new"].rate, timings["baseline"].rate
     speedup = rate / base
@@ -197,8 +213,15 @@ def main() -> None:
           f"; open-loop speedup {speedup:.2f} ({'meets' if met else 'misses'} the targets: "
           f">= {TARGET_SPEEDUP:g}, altitude <= {TARGET_ALTITUDE_ERROR_M:g} m, speed <= "
           f"{TARGET_SPEED_ERROR_MPS:g} m/s)")
+    guided_rate = guided_timings["new"].rate
+    ratio = guided_rate / rate
+    print(f"closed-loop rate {guided_rate:,.0f} trajectories/s, {ratio:.3f} of the open "
+          f"loop's ({'meets' if ratio >= TARGET_CLOSED_LOOP_RATIO else 'misses'} the target "
+          f"of >= {TARGET_CLOSED_LOOP_RATIO:g})")
     print(f"trajectories_per_second={rate:.0f} altitude_error_m={error_h:.3f} "
-          f"baseline_trajectories_per_second={base:.0f} speedup={speedup:.2f}")
+          f"baseline_trajectories_per_second={base:.0f} speedup={speedup:.2f} "
+          f"closed_loop_trajectories_per_second={guided_rate:.0f} "
+          f"closed_loop_ratio={ratio:.3f}")
 
 
 def _cpu_name() -> str:
