@@ -13,7 +13,8 @@ outside the kernel (plans, dispersed inputs, statistics, pymoo).
 
 Last line: ``robust_ga_wall_s=<new> baseline_robust_ga_wall_s=<RK4 2 s> speedup=<ratio>
 trajectories_per_second=<new> ga_efficiency=<new, median> closed_loop_robust_ga_wall_s=<new>
-closed_loop_baseline_wall_s=<RK4>`` (medians; the closed-loop fields only with it).
+closed_loop_baseline_wall_s=<RK4> closed_loop_ga_efficiency=<new, median>`` (medians; the
+closed-loop fields only with it).
 """
 
 from __future__ import annotations
@@ -81,7 +82,10 @@ def run_alternated(configs: dict[str, Config], study: Study, repeats: int
                 results[name] = optimize(configs[name], study, "robust", "ga")
                 wall = time.perf_counter() - start
             walls[name].append(wall)
-            shares[name].append(clock.seconds / wall)
+            # the GA's rate over the kernel's own on the flights it flew (the same count when
+            # the GA flies nothing else)
+            flights = results[name].trajectories  # type: ignore[attr-defined]
+            shares[name].append((flights / wall) / (clock.trajectories / clock.seconds))
     return walls, results, shares
 
 
@@ -117,8 +121,8 @@ def main() -> None:
     efficiency = statistics.median(shares["new"])
     print(f"GA efficiency (the kernel's share of the GA's wall time, new default): "
           f"{', '.join(f'{e:.3f}' for e in shares['new'])}; median {efficiency:.3f}: "
-          f"{trajectories / new:,.0f} trajectories/s in the GA against the kernel's "
-          f"{trajectories / new / efficiency:,.0f} on the same flights "
+          f"{trajectories / new:,.0f} trajectories/s in the GA (median run) against the "
+          f"kernel's {trajectories / new / efficiency:,.0f} on its flights "
           f"({'meets' if efficiency >= TARGET_GA_EFFICIENCY else 'misses'} the target of "
           f">= {TARGET_GA_EFFICIENCY:g})")
     line = (f"robust_ga_wall_s={new:.2f} baseline_robust_ga_wall_s={base:.2f} "
@@ -126,7 +130,8 @@ def main() -> None:
             f"ga_efficiency={efficiency:.3f}")
     if not args.no_closed_loop:
         guided = {k: with_law(c, "closed-loop") for k, c in configs.items()}
-        guided_walls, guided_results, _ = run_alternated(guided, study, args.repeats)
+        guided_walls, guided_results, guided_shares = run_alternated(guided, study,
+                                                                     args.repeats)
         print("closed-loop law:")
         for key, label in (("new", "new default"), ("baseline", "baseline")):
             g = guided_results[key].best  # type: ignore[attr-defined]
@@ -135,9 +140,14 @@ def main() -> None:
                   f"{g['t1_s']:.2f} s, theta1 = {g['theta1_deg']:.2f} deg, m_f = "
                   f"{g['final_mass_kg'] / 1e3:.2f} t, P(success) over the samples "
                   f"{g['success_fraction']:.0%}")
+        guided_efficiency = statistics.median(guided_shares["new"])
+        print(f"  GA efficiency, closed loop (new default): "
+              f"{', '.join(f'{e:.3f}' for e in guided_shares['new'])}; median "
+              f"{guided_efficiency:.3f}")
         line += (f" closed_loop_robust_ga_wall_s={statistics.median(guided_walls['new']):.2f}"
                  f" closed_loop_baseline_wall_s="
-                 f"{statistics.median(guided_walls['baseline']):.2f}")
+                 f"{statistics.median(guided_walls['baseline']):.2f}"
+                 f" closed_loop_ga_efficiency={guided_efficiency:.3f}")
     verdict = "meets" if speedup >= TARGET_SPEEDUP else "misses"
     print(f"speedup {speedup:.2f} ({verdict} the target of {TARGET_SPEEDUP:g})")
     print(line)

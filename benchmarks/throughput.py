@@ -184,8 +184,9 @@ def main() -> None:
         t = guided_timings[key]
         print(f"closed-loop, {label}: rates {', '.join(f'{r:,.0f}' for r in t.rates)}; "
               f"median {t.rate:,.0f}; {t.evaluations:.1f} evaluations per trajectory")
+    flown = {}
     for key in configs:
-        result = fly(compile_plan(guided[key], CLOSED_LOOP_DESIGNS), guided[key])
+        flown[key] = result = fly(compile_plan(guided[key], CLOSED_LOOP_DESIGNS), guided[key])
         for x, miss, status in zip(CLOSED_LOOP_DESIGNS, _misses(guided[key], result),
                                    result.status, strict=True):
             print(f"closed-loop design {x.tolist()} ({status}, {key}): misses h, V, gamma "
@@ -193,16 +194,19 @@ def main() -> None:
     reference_misses = _misses(guided["new"], reference[1])
     for x, miss in zip(CLOSED_LOOP_DESIGNS, reference_misses, strict=True):
         print(f"closed-loop design {x.tolist()} (reference): misses h, V, gamma {_fmt(miss)}")
-    new_result = fly(compile_plan(guided["new"], CLOSED_LOOP_DESIGNS), guided["new"])
-    cut = (np.asarray(new_result.status) == "ok") & (np.asarray(reference[1].status) == "ok")
-    apart = np.abs(_misses(guided["new"], new_result) - reference_misses)[cut]
-    cutoff_ok = bool(apart[:, 0].max() <= CUTOFF_MISS_ALTITUDE_M
-                     and apart[:, 1].max() <= CUTOFF_MISS_SPEED_MPS)
-    print(f"closed-loop cut-off misses of the {int(cut.sum())} designs cut off on target, "
-          f"against the reference's: h within "
-          f"{apart[:, 0].max():.4f} m, V within {apart[:, 1].max():.2e} m/s "
-          f"({'meets' if cutoff_ok else 'misses'} <= {CUTOFF_MISS_ALTITUDE_M:g} m, "
-          f"<= {CUTOFF_MISS_SPEED_MPS:g} m/s)")
+    cut = ((np.asarray(flown["new"].status) == "ok")
+           & (np.asarray(reference[1].status) == "ok"))  # cut off on target, both
+    if cut.any():
+        apart = np.abs(_misses(guided["new"], flown["new"]) - reference_misses)[cut]
+        cutoff_ok = bool(apart[:, 0].max() <= CUTOFF_MISS_ALTITUDE_M
+                         and apart[:, 1].max() <= CUTOFF_MISS_SPEED_MPS)
+        print(f"closed-loop cut-off misses of the {int(cut.sum())} designs cut off on target, "
+              f"against the reference's: h within {apart[:, 0].max():.4f} m, V within "
+              f"{apart[:, 1].max():.2e} m/s ({'meets' if cutoff_ok else 'misses'} <= "
+              f"{CUTOFF_MISS_ALTITUDE_M:g} m, <= {CUTOFF_MISS_SPEED_MPS:g} m/s)")
+    else:
+        print("closed-loop cut-off misses: no design cut off on target in both flights "
+              "(misses the check)")
 
     rate, base = timings["new"].rate, timings["baseline"].rate
     speedup = rate / base

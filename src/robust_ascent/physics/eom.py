@@ -149,9 +149,10 @@ def attitude_out_of_plane(t_s, s, rhs, law_state, tables):
 @kernel
 def forces_out_of_plane(s, rhs, law_state, tables, t_s):
     """(along the velocity, along its vertical normal, lateral) thrust + aerodynamic force,
-    N, and the pitch flown, for a law whose thrust has a yaw: thrust along the axis, drag
-    against the velocity, lift C_L(M, alpha) along the axis's part normal to the velocity
-    (the plane of the total angle of attack; bank angle mu = 0 in that plane)."""
+    N, the pitch flown, and the total angle of attack, thrust, drag and lift (N), for a law
+    whose thrust has a yaw: thrust along the axis, drag against the velocity, lift
+    C_L(M, alpha) along the axis's part normal to the velocity (the plane of the total angle
+    of attack; bank angle mu = 0 in that plane)."""
     theta, alpha, _, pressure, density, sound, u_v, u_n, u_l = attitude_out_of_plane(
         t_s, s, rhs, law_state, tables)
     v = s[SPEED]
@@ -163,7 +164,8 @@ def forces_out_of_plane(s, rhs, law_state, tables, t_s):
     side = math.sqrt(u_n * u_n + u_l * u_l)
     lift_n = lift * u_n / side if side > 0.0 else 0.0
     lift_l = lift * u_l / side if side > 0.0 else 0.0
-    return (thrust * u_v - drag, thrust * u_n + lift_n, thrust * u_l + lift_l, theta)
+    return (thrust * u_v - drag, thrust * u_n + lift_n, thrust * u_l + lift_l, theta, alpha,
+            thrust, drag, lift)
 
 
 @inline_kernel
@@ -263,7 +265,8 @@ def derivatives_out_of_plane(t_s, s, rhs, law_state, tables):
     heading equation, d(psi)/dt += F_l / (m V cos(gamma)) (Vinh, Busemann and Culp,
     Hypersonic and Planetary Entry Flight Mechanics, 1980, ch. 2: the bank angle's
     sin(mu) term, here the thrust's and lift's own lateral parts)."""
-    along, normal, lateral, theta = forces_out_of_plane(s, rhs, law_state, tables, t_s)
+    along, normal, lateral, theta, _, _, _, _ = forces_out_of_plane(s, rhs, law_state, tables,
+                                                                     t_s)
     return _rates(s, rhs, tables.env, along, normal, lateral, theta)
 
 
@@ -312,11 +315,13 @@ def accelerations_mps2(t_s, s, rhs, law_state, tables):
     in the plane of V and the axis, so their parts along the axis are -D cos(alpha) and
     L sin(alpha), in the plane or out of it. One compiled function for both: each inlined
     copy of the forces cost the first compile some ten seconds."""
+    if _yawing(rhs, law_state):
+        along, normal, lateral, _, alpha, thrust, drag, lift = forces_out_of_plane(
+            s, rhs, law_state, tables, t_s)
+        axial = (thrust - drag * math.cos(alpha) + lift * math.sin(alpha)) / s[MASS]
+        return math.sqrt(along * along + normal * normal + lateral * lateral) / s[MASS], axial
     _, alpha, thrust, drag, lift = _forces(t_s, s, rhs, law_state, tables)
     axial = (thrust - drag * math.cos(alpha) + lift * math.sin(alpha)) / s[MASS]
-    if _yawing(rhs, law_state):
-        along, normal, lateral, _ = forces_out_of_plane(s, rhs, law_state, tables, t_s)
-        return math.sqrt(along * along + normal * normal + lateral * lateral) / s[MASS], axial
     along = thrust * math.cos(alpha) - drag
     normal = thrust * math.sin(alpha) + lift
     return math.sqrt(along * along + normal * normal) / s[MASS], axial
