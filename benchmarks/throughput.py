@@ -9,8 +9,9 @@ right-hand-side evaluations per trajectory, the thread time per evaluation (thre
 time / evaluations) and the worst final-altitude and speed errors against the adaptive
 reference path (robust_ascent.reference: the same driver, Dormand-Prince at tolerance 1e-12)
 over six open-loop designs and a closed-loop flight.
-The same samples are then flown with the closed-loop law (explicit guidance every 2 s,
-cut-off on target), also alternated, for its rates and terminal accuracy.
+The same samples are also flown with the closed-loop law (explicit guidance every 2 s,
+cut-off on target), alternated with the open-loop runs, for its rates, its ratio to the open
+loop's and its terminal accuracy.
 
     python benchmarks/throughput.py [--samples 20000] [--repeats 5] [--threads N]
 
@@ -108,18 +109,20 @@ class Timing:
         return threads / self.rate / self.evaluations * 1e9
 
 
-def time_methods(configs: dict[str, Config], designs: np.ndarray, elements: ElementArrays,
+def time_methods(runs: dict[str, tuple[Config, np.ndarray]], elements: ElementArrays,
                  aero: np.ndarray, repeats: int, threads: int) -> dict[str, Timing]:
-    """Fly the same batch with each configuration, alternated A B B A ..., ``repeats`` each."""
+    """Fly each configuration's batch (its designs, the same dispersed vehicles), all of them
+    alternated A B C D D C B A ..., ``repeats`` each, so that their ratios are measured side
+    by side on a noisy machine."""
     plans = {k: compile_plan(c, designs, elements=elements, aero_scale=aero)
-             for k, c in configs.items()}
-    timings = {k: Timing(rates=[]) for k in configs}
-    names = list(configs)
+             for k, (c, designs) in runs.items()}
+    timings = {k: Timing(rates=[]) for k in runs}
+    names = list(runs)
     for r in range(repeats):
         for name in names if r % 2 == 0 else names[::-1]:
             start = time.perf_counter()
             out = run_kernel(plans[name], threads=threads)
-            timings[name].rates.append(designs.shape[0] / (time.perf_counter() - start))
+            timings[name].rates.append(plans[name].size / (time.perf_counter() - start))
             timings[name].evaluations = float(np.mean(out.evaluations))
     return timings
 
@@ -156,9 +159,12 @@ def main() -> None:
         run_kernel(compile_plan(c, designs[:4] if c.guidance.law == "paper"
                                 else guided_designs[:4]), threads=threads)
 
-    timings = time_methods(configs, designs, elements, aero, args.repeats, threads)
-    guided_timings = time_methods(guided, guided_designs, elements, aero, args.repeats,
-                                  threads)
+    # open and closed loop alternated together: the closed loop's ratio is side by side too
+    runs = {**{k: (c, designs) for k, c in configs.items()},
+            **{f"guided {k}": (c, guided_designs) for k, c in guided.items()}}
+    every = time_methods(runs, elements, aero, args.repeats, threads)
+    timings = {k: every[k] for k in configs}
+    guided_timings = {k: every[f"guided {k}"] for k in configs}
     reference = (simulate_reference(new, DESIGNS),
                  simulate_reference(guided["new"], CLOSED_LOOP_DESIGNS))
     worst = {k: errors(configs[k], guided[k], reference) for k in configs}
