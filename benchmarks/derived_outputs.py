@@ -21,12 +21,10 @@ from __future__ import annotations
 import argparse
 import datetime
 import platform
-import statistics
-import time
 
 import numba
 import numpy as np
-from throughput import dispersed_inputs  # the same draws as the throughput benchmark
+from throughput import dispersed_inputs, time_plans  # the throughput benchmark's draws
 
 from robust_ascent import plan as plan_module
 from robust_ascent.config import load_config, with_law
@@ -34,21 +32,6 @@ from robust_ascent.plan import compile_plan, run_kernel
 
 OPEN_LOOP_DESIGN = [153.54, 365.49, 25.34]  # the paper's basic pitch program
 CLOSED_LOOP_DESIGN = [153.55, 27.06]  # the closed-loop law's deterministic optimum
-
-
-def rates(plans: dict[str, object], n: int, repeats: int, threads: int | None
-          ) -> dict[str, float]:
-    """Median trajectories/s of each plan, flown alternated A B B A ... (one warm-up each)."""
-    found: dict[str, list[float]] = {name: [] for name in plans}
-    names = list(plans)
-    for name in names:
-        run_kernel(plans[name], threads=threads)  # compile, or load from the cache
-    for r in range(repeats):
-        for name in names if r % 2 == 0 else names[::-1]:
-            start = time.perf_counter()
-            run_kernel(plans[name], threads=threads)
-            found[name].append(n / (time.perf_counter() - start))
-    return {name: statistics.median(values) for name, values in found.items()}
 
 
 def main() -> None:
@@ -71,10 +54,13 @@ def main() -> None:
                                ("closed_loop", guided, CLOSED_LOOP_DESIGN)):
         base = compile_plan(cfg, np.repeat([design], args.samples, axis=0), elements=elements,
                             aero_scale=aero)
-        plans: dict[str, object] = {"none": base}
+        plans = {"none": base}
         if args.only is None:
             plans["all"] = plan_module.with_derived(base)
-        found = rates(plans, args.samples, args.repeats, args.threads)
+        for flight_plan in plans.values():
+            run_kernel(flight_plan, threads=args.threads)  # compile, or load from the cache
+        found = {name: timing.rate for name, timing in
+                 time_plans(plans, args.repeats, args.threads).items()}
         for name, rate in found.items():
             print(f"{label:12s} derived outputs {name:4s}: {rate:10,.0f} trajectories/s")
             line.append(f"{label}_rate_{name}={rate:.0f}")

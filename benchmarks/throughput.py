@@ -36,7 +36,7 @@ import numba
 import numpy as np
 
 from robust_ascent.config import Config, load_config, with_law
-from robust_ascent.plan import ElementArrays, compile_plan, run_kernel
+from robust_ascent.plan import ElementArrays, FlightPlan, compile_plan, run_kernel
 from robust_ascent.reference import simulate_reference
 from robust_ascent.simulate import fly
 
@@ -116,8 +116,14 @@ def time_methods(runs: dict[str, tuple[Config, np.ndarray]], elements: ElementAr
     by side on a noisy machine."""
     plans = {k: compile_plan(c, designs, elements=elements, aero_scale=aero)
              for k, (c, designs) in runs.items()}
-    timings = {k: Timing(rates=[]) for k in runs}
-    names = list(runs)
+    return time_plans(plans, repeats, threads)
+
+
+def time_plans(plans: dict[str, FlightPlan], repeats: int, threads: int | None
+               ) -> dict[str, Timing]:
+    """Fly each plan alternated A B C C B A ..., ``repeats`` each (compiled beforehand)."""
+    timings = {k: Timing(rates=[]) for k in plans}
+    names = list(plans)
     for r in range(repeats):
         for name in names if r % 2 == 0 else names[::-1]:
             start = time.perf_counter()
